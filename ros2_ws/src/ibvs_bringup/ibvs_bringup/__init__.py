@@ -1,0 +1,1 @@
+"""Launcher, profiles and lab tools of the stereo IBVS pipeline."""

@@ -1,0 +1,156 @@
+"""``ibvs_launch``: start the pipeline's nodes as separate processes from a profile (no ``ros2 launch``).
+
+A profile (``config/<profile>.yaml`` of this package, or a file path) lists the nodes with their package,
+executable, parameter files and stop rank. The launcher gives every process the product's ROS
+environment (LOCALHOST discovery, one fresh domain id for the run, the Fast DDS profile, a log
+directory), waits until all nodes are in the graph, streams their logs with a ``[name]`` prefix and on
+Ctrl-C / SIGTERM / ``--duration`` stops them in rank order (the controller first, so the robot gets a
+zero command, then the driver, which stops the robot). Exit code 1 when a node dies or fails to start.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import yaml
+
+from ibvs_common.paths import package_share
+from ibvs_common.processes import ManagedProcess, find_executable
+from ibvs_common.ros_env import ros_environment
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One process of a profile."""
+
+    name: str
+    package: str
+    executable: str
+    parameters: tuple[str, ...] = ()
+    stop_rank: int = 2
+
+    def command(self, use_sim_time: bool) -> list[str]:
+        """Command line with ``--ros-args`` (node name, use_sim_time, parameter files)."""
+        command = [find_executable(self.package, self.executable), "--ros-args", "-r", f"__node:={self.name}",
+                   "-p", f"use_sim_time:={'true' if use_sim_time else 'false'}"]
+        for reference in self.parameters:
+            command += ["--params-file", str(resolve_package_file(reference))]
+        return command
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A named set of nodes and settings."""
+
+    name: str
+    description: str
+    use_sim_time: bool
+    nodes: tuple[NodeSpec, ...] = field(default_factory=tuple)
+
+
+def resolve_package_file(reference: str) -> Path:
+    """``package:relative/path`` -> the file in the package's share directory; other strings are paths."""
+    package, sep, relative = reference.partition(":")
+    path = package_share(package) / relative if sep else Path(reference)
+    if not path.is_file():
+        raise FileNotFoundError(f"parameter file {reference!r} not found at {path}")
+    return path
+
+
+def load_profile(name_or_path: str) -> Profile:
+    """Load a profile by name (from this package's config) or by YAML file path."""
+    path = Path(name_or_path)
+    if not path.is_file():
+        path = package_share("ibvs_bringup") / "config" / f"{name_or_path}.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+        nodes = tuple(NodeSpec(name=n["name"], package=n["package"], executable=n["executable"],
+                               parameters=tuple(n.get("parameters", ())), stop_rank=int(n.get("stop_rank", 2)))
+                      for n in data["nodes"])
+        return Profile(name=path.stem, description=str(data.get("description", "")),
+                       use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes)
+    except FileNotFoundError as exc:
+        raise SystemExit(f"ibvs_launch: profile {name_or_path!r} not found ({path})") from exc
+    except (KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
+        raise SystemExit(f"ibvs_launch: profile {path} is malformed: {exc!r}") from exc
+
+
+def wait_for_graph(node_names: Sequence[str], timeout: float) -> set[str]:
+    """Observe the graph from this process until all nodes are present; returns the missing names."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from ibvs_common.graph import wait_for_nodes
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        observer = rclpy.create_node("ibvs_launch_observer")
+        try:
+            return wait_for_nodes(observer, [f"/{n}" for n in node_names], timeout)
+        finally:
+            observer.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+
+def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict[str, str]) -> int:
+    """Start the profile's nodes, supervise them, stop them; returns the exit code."""
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    print(f"ibvs_launch: profile {profile.name} ({profile.description}), ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
+          f"logs in {env['ROS_LOG_DIR']}", flush=True)
+    processes: list[tuple[NodeSpec, ManagedProcess]] = []
+    exit_code = 0
+    try:
+        for spec in profile.nodes:
+            processes.append((spec, ManagedProcess(spec.name, spec.command(profile.use_sim_time), env,
+                                                   output=sys.stdout)))
+        missing = wait_for_graph([spec.name for spec in profile.nodes], wait_timeout)
+        if missing:
+            print(f"ibvs_launch: nodes not in the graph after {wait_timeout:.0f} s: {sorted(missing)}", flush=True)
+            exit_code = 1
+        else:
+            print(f"ibvs_launch: all {len(processes)} nodes are up", flush=True)
+        deadline = None if duration is None else time.monotonic() + duration
+        while not exit_code and not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+            dead = [(spec.name, proc.poll()) for spec, proc in processes if proc.poll() is not None]
+            if dead:
+                print(f"ibvs_launch: node(s) died: {dead}", flush=True)
+                exit_code = 1
+            stop.wait(0.1)
+    finally:
+        for spec, proc in sorted(processes, key=lambda item: item[0].stop_rank):
+            was_running = proc.poll() is None
+            code = proc.stop()
+            if was_running and code != 0:
+                print(f"ibvs_launch: {spec.name} exited with {code} on stop", flush=True)
+                exit_code = 1
+    print(f"ibvs_launch: stopped ({'ok' if exit_code == 0 else 'FAILED'})", flush=True)
+    return exit_code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="ibvs_launch", description=__doc__.splitlines()[0])
+    parser.add_argument("--profile", default="sim_static", help="profile name or YAML path")
+    parser.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    parser.add_argument("--wait-timeout", type=float, default=30.0, help="seconds to wait for the graph")
+    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a fresh one)")
+    parser.add_argument("--log-dir", default=None, help="ROS_LOG_DIR for all nodes")
+    args = parser.parse_args(argv)
+    profile = load_profile(args.profile)
+    env = ros_environment(domain_id=args.domain_id, log_dir=args.log_dir)
+    os.environ.update(env)
+    return run(profile, args.duration, args.wait_timeout, env)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

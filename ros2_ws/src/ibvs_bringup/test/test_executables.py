@@ -1,0 +1,71 @@
+"""Every node starts on its own, like ``ros2 run`` would, and stops cleanly; the launcher runs them all."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ibvs_common.testing import node_process, wait_until, wait_for_nodes
+
+WORKSPACE = Path(__file__).resolve().parents[3]
+NODES = [("stereo_camera", "stereo_camera_node", "stereo_camera"),
+         ("feature_tracker", "feature_tracker_node", "feature_tracker"),
+         ("target_predictor", "target_predictor_node", "target_predictor"),
+         ("ibvs_controller", "ibvs_controller_node", "ibvs_controller"),
+         ("scara_driver_sim", "scara_driver_node", "scara_driver")]
+
+
+def fastdds_shm_files():
+    return {p.name for p in Path("/dev/shm").glob("*fastrtps_*")}
+
+
+@pytest.mark.parametrize("package, executable, node_name", NODES)
+def test_console_script_starts_joins_the_graph_and_stops(ros_env, probe, package, executable, node_name):
+    with node_process(package, executable, ros_env) as process:
+        assert not wait_for_nodes(probe, [f"/{node_name}"], timeout=20.0), process.lines
+        assert process.poll() is None
+    assert process.poll() == 0, process.lines
+
+
+@pytest.mark.parametrize("package, executable, node_name", NODES)
+def test_colcon_installed_executable_takes_ros_args(ros_env, probe, package, executable, node_name):
+    installed = WORKSPACE / "install" / package / "lib" / package / executable
+    assert installed.is_file(), f"{installed} missing: run colcon build (scripts/setup.sh)"
+    renamed = f"{node_name}_renamed"
+    process = subprocess.Popen([str(installed), "--ros-args", "-r", f"__node:={renamed}"], env=ros_env,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        assert not wait_for_nodes(probe, [f"/{renamed}"], timeout=20.0)
+    finally:
+        process.send_signal(2)
+        output, _ = process.communicate(timeout=20.0)
+    assert process.returncode == 0, output
+
+
+def test_stereo_calibrate_placeholder_says_it_is_not_implemented(ros_env):
+    installed = WORKSPACE / "install" / "stereo_camera" / "lib" / "stereo_camera" / "stereo_calibrate"
+    result = subprocess.run([str(installed)], env=ros_env, capture_output=True, text=True, timeout=30)
+    assert result.returncode == 2 and "not implemented" in result.stderr
+
+
+def test_launcher_starts_every_node_and_stops_cleanly(ros_env, tmp_path):
+    before = fastdds_shm_files()
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "sim_static",
+                             "--duration", "1", "--log-dir", str(tmp_path)], env=ros_env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "all 5 nodes are up" in result.stdout
+    assert fastdds_shm_files() <= before, "a process left Fast DDS shared-memory files behind"
+
+
+def test_launcher_fails_when_a_node_cannot_start(ros_env, tmp_path):
+    profile = tmp_path / "broken.yaml"
+    profile.write_text("description: broken\nnodes:\n"
+                       "  - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node}\n"
+                       "  - {name: ghost, package: ibvs_controller, executable: ibvs_controller_node,"
+                       " parameters: ['ibvs_controller:config/missing.yaml']}\n")
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.launcher", "--profile", str(profile),
+                             "--duration", "1", "--wait-timeout", "5"], env=ros_env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0
+    assert "missing.yaml" in result.stdout + result.stderr

@@ -1,0 +1,1 @@
+"""What every node and tool of the product shares: the ROS environment, the node runner, helpers."""

@@ -1,0 +1,48 @@
+"""Start-up and clean shutdown shared by every node of the product.
+
+rclpy's own signal handler would tear the context down before a node can send its last message, so the
+runner installs its own SIGINT/SIGTERM handlers (``SignalHandlerOptions.NO``), stops spinning on a signal,
+calls the node's ``on_shutdown()`` (e.g. the driver stops the robot, the controller sends a zero
+command) while the context is still valid, then shuts rclpy down.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+from typing import Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from ibvs_common.ros_env import apply_ros_environment
+
+SPIN_PERIOD_S = 0.05
+
+
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code."""
+    apply_ros_environment()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    node = None
+    executor = SingleThreadedExecutor()
+    try:
+        node = make_node()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+    except ExternalShutdownException:
+        pass
+    finally:
+        if node is not None:
+            on_shutdown = getattr(node, "on_shutdown", None)
+            if on_shutdown is not None and rclpy.ok():
+                on_shutdown()
+            executor.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,86 @@
+"""The ROS environment every process of the product runs with (nodes, launcher, tests, CI).
+
+- ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: DDS discovery stays on this machine;
+- ``ROS_DOMAIN_ID``: given per run (tests and the launcher pick a fresh one so parallel runs don't mix);
+- ``ROS_LOG_DIR``: inside the work tree or a temporary directory, never ``~/.ros``;
+- ``FASTRTPS_DEFAULT_PROFILES_FILE``: the shipped Fast DDS profile (large SHM segment, UDP on 127.0.0.1);
+- ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp``.
+
+Run ``python -m ibvs_common.ros_env [--domain-id N] [--log-dir DIR]`` to print ``export`` lines for a shell.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import Mapping, MutableMapping
+
+DISCOVERY_RANGE = "LOCALHOST"
+RMW_IMPLEMENTATION = "rmw_fastrtps_cpp"
+MAX_DOMAIN_ID = 101
+
+
+def fastdds_profile_path() -> Path:
+    """Absolute path of the shipped Fast DDS XML profile."""
+    return Path(str(resources.files("ibvs_common").joinpath("fastdds_localhost.xml"))).resolve()
+
+
+def pick_domain_id() -> int:
+    """A domain id in 1..101 for a new run (random, seeded by the process id and time)."""
+    return random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little")).randint(1, MAX_DOMAIN_ID)
+
+
+def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None = None,
+                    log_dir: str | os.PathLike | None = None) -> dict[str, str]:
+    """A copy of ``base`` (default ``os.environ``) with the product's ROS settings forced.
+
+    Used by the launcher and the tests for the processes they start: discovery is forced to LOCALHOST,
+    the domain id is ``domain_id`` (or the one in ``base``, or a fresh one), the log directory is
+    ``log_dir`` (or the one in ``base``, or a temporary directory).
+    """
+    env = dict(os.environ if base is None else base)
+    if domain_id is None:
+        domain_id = int(env["ROS_DOMAIN_ID"]) if env.get("ROS_DOMAIN_ID", "").isdigit() else pick_domain_id()
+    if not 0 <= domain_id <= 232:
+        raise ValueError(f"ROS_DOMAIN_ID must be in 0..232, got {domain_id}")
+    profile = str(fastdds_profile_path())
+    env.update({
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": DISCOVERY_RANGE,
+        "ROS_DOMAIN_ID": str(domain_id),
+        "ROS_LOG_DIR": str(log_dir or env.get("ROS_LOG_DIR") or Path(tempfile.gettempdir()) / "ibvs_ros_log"),
+        "FASTRTPS_DEFAULT_PROFILES_FILE": profile,
+        "FASTDDS_DEFAULT_PROFILES_FILE": profile,
+        "RMW_IMPLEMENTATION": env.get("RMW_IMPLEMENTATION", RMW_IMPLEMENTATION),
+    })
+    return env
+
+
+def apply_ros_environment(environ: MutableMapping[str, str] = os.environ) -> None:
+    """Fill in the product's ROS settings that the caller's environment leaves unset (a node's start-up).
+
+    A node started by hand keeps what its user set (e.g. a domain id shared with other machines);
+    what is missing gets the product's defaults (LOCALHOST discovery, domain 0, the Fast DDS profile).
+    """
+    defaults = ros_environment({}, domain_id=int(environ.get("ROS_DOMAIN_ID", "0") or 0),
+                               log_dir=environ.get("ROS_LOG_DIR"))
+    for key, value in defaults.items():
+        environ.setdefault(key, value)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print ``export`` lines of the product's ROS environment for a POSIX shell."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a fresh one)")
+    parser.add_argument("--log-dir", default=None, help="ROS_LOG_DIR")
+    args = parser.parse_args(argv)
+    env = ros_environment({}, domain_id=args.domain_id, log_dir=args.log_dir)
+    for key in sorted(env):
+        print(f"export {key}='{env[key]}'")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

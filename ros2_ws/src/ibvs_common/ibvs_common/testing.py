@@ -1,0 +1,69 @@
+"""Test support for the product's ROS tests: per-run environment, in-process nodes, node processes.
+
+Every ROS process a test starts runs with the product's environment and the run's own domain id, is
+waited for through the graph (never a fixed sleep) and is stopped and reaped before the test ends.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from pathlib import Path
+from typing import Iterator, Mapping, Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+
+from ibvs_common.graph import wait_for_nodes, wait_until
+from ibvs_common.processes import ManagedProcess, find_executable
+from ibvs_common.ros_env import ros_environment
+
+GRAPH_TIMEOUT_S = 20.0
+
+
+def configure_test_environment(log_dir: Path) -> dict[str, str]:
+    """Force the product's ROS environment (fresh domain id, logs in ``log_dir``) on this process."""
+    env = ros_environment(log_dir=log_dir, domain_id=None if "IBVS_TEST_DOMAIN_ID" not in os.environ
+                          else int(os.environ["IBVS_TEST_DOMAIN_ID"]))
+    os.environ.update(env)
+    return env
+
+
+@contextlib.contextmanager
+def ros_probe_node(name: str = "ibvs_test_probe") -> Iterator[Node]:
+    """An rclpy node in its own context, shut down afterwards."""
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node(name, context=context)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@contextlib.contextmanager
+def node_process(package: str, executable: str, env: Mapping[str, str], ros_args: Sequence[str] = (),
+                 name: str | None = None) -> Iterator[ManagedProcess]:
+    """Run a node executable as a process; it is stopped (SIGINT) and reaped on exit."""
+    command = [find_executable(package, executable), "--ros-args", *ros_args]
+    process = ManagedProcess(name or executable, command, env)
+    try:
+        yield process
+    finally:
+        process.stop()
+
+
+@contextlib.contextmanager
+def python_process(script: Path, env: Mapping[str, str], *args: str) -> Iterator[ManagedProcess]:
+    """Run a helper script with this interpreter as a ROS process; stopped and reaped on exit."""
+    process = ManagedProcess(script.stem, [sys.executable, str(script), *args], env)
+    try:
+        yield process
+    finally:
+        process.stop()
+
+
+__all__ = ["GRAPH_TIMEOUT_S", "configure_test_environment", "node_process", "python_process",
+           "ros_probe_node", "wait_for_nodes", "wait_until"]

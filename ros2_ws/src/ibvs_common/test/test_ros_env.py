@@ -1,0 +1,33 @@
+"""The product's ROS environment: forced for launched processes, defaults-only for hand-started nodes."""
+from ibvs_common.ros_env import apply_ros_environment, fastdds_profile_path, main, ros_environment
+
+
+def test_launched_processes_get_localhost_discovery_and_the_profile():
+    env = ros_environment({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "PATH": "/bin"}, domain_id=17,
+                          log_dir="/tmp/x")
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    assert env["ROS_DOMAIN_ID"] == "17" and env["ROS_LOG_DIR"] == "/tmp/x" and env["PATH"] == "/bin"
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(fastdds_profile_path())
+    assert "<segment_size>16777216</segment_size>" in fastdds_profile_path().read_text()
+    assert "<address>127.0.0.1</address>" in fastdds_profile_path().read_text()
+
+
+def test_fresh_domain_ids_are_valid():
+    ids = {int(ros_environment({})["ROS_DOMAIN_ID"]) for _ in range(50)}
+    assert all(1 <= i <= 101 for i in ids) and len(ids) > 1
+
+
+def test_hand_started_node_keeps_what_its_user_set():
+    environ = {"ROS_DOMAIN_ID": "5", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    apply_ros_environment(environ)
+    assert environ["ROS_DOMAIN_ID"] == "5" and environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET"
+    assert environ["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(fastdds_profile_path())
+    empty = {}
+    apply_ros_environment(empty)
+    assert empty["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and empty["ROS_DOMAIN_ID"] == "0"
+
+
+def test_shell_exports(capsys):
+    assert main(["--domain-id", "9", "--log-dir", "/tmp/l"]) == 0
+    out = capsys.readouterr().out
+    assert "export ROS_DOMAIN_ID='9'" in out and "export ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'" in out

@@ -1,0 +1,1 @@
+"""Stereo / monocular image-based visual servoing of a 4-DOF SCARA (paper Sec. 2-3.2)."""

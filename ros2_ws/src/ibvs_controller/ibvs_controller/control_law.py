@@ -1,0 +1,140 @@
+"""The joint-space IBVS law (Eq. 30-34) with a safe pseudo-inverse and the SCARA's joint limits.
+
+``q_dot = J_T^+ (-lambda e - de/dt_target - integral)``: Eq. 34 plus the target-motion terms of Eq. 29-32.
+Eq. 29 defines ``de/dt = J u + de/dt_target``; asking for ``de/dt = -lambda e`` gives
+``J u = -lambda e - de/dt_target``, so the estimated target term is *subtracted* (the paper's Eq. 30 prints
+it with a plus sign, i.e. with the opposite sign convention for the estimate). Both the target-motion
+estimate (Eq. 32 or a predictor) and the integral term (Eq. 31) are inputs computed by the caller.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from scara_description.kinematics import ScaraKinematics
+from scara_description.validation import IbvsInputError, as_finite_array
+
+
+class ControlLawError(IbvsInputError):
+    """An input of the control law is malformed (NaN, size mismatch, non-positive period or gain)."""
+
+
+def damped_pseudo_inverse(matrix: np.ndarray, damping: float = 0.0, rcond: float = 1e-6) -> np.ndarray:
+    """Pseudo-inverse by SVD: singular values below ``rcond * s_max`` are dropped, the rest inverted as
+    ``s / (s^2 + damping^2)`` (damped least squares; ``damping = 0`` gives Moore-Penrose)."""
+    u, singular, vt = np.linalg.svd(matrix, full_matrices=False)
+    keep = singular > rcond * (singular[0] if singular.size else 0.0)
+    inverse = np.zeros_like(singular)
+    inverse[keep] = singular[keep] / (singular[keep] ** 2 + damping ** 2)
+    return (vt.T * inverse) @ u.T
+
+
+def condition_number(matrix: np.ndarray) -> float:
+    """Eq. 25: ratio of the largest to the smallest radius (singular value) of the feature-velocity
+    ellipsoid of ``matrix``; ``inf`` when it has lost rank."""
+    singular = np.linalg.svd(matrix, compute_uv=False)
+    if singular.size == 0 or singular[-1] <= singular[0] * 1e-12:
+        return float("inf")
+    return float(singular[0] / singular[-1])
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Position box and velocity magnitudes of each joint."""
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+
+    @classmethod
+    def from_kinematics(cls, kinematics: ScaraKinematics) -> "JointLimits":
+        """The limits stored with a robot model."""
+        return cls(kinematics.joint_names, kinematics.lower, kinematics.upper, kinematics.velocity_limits)
+
+    def velocity_bounds_for_positions(self, q: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+        """The joint-velocity box that keeps every joint inside its position limits for ``period`` s.
+
+        The box always contains 0; a joint at (or past) a limit may only move back.
+        """
+        lower = np.minimum(0.0, (self.lower - q) / period)
+        upper = np.maximum(0.0, (self.upper - q) / period)
+        return lower, upper
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """One step of the law: the command and what shaped it."""
+
+    velocity: np.ndarray
+    error_norm: float
+    condition_number: float
+    velocity_scale: float
+    position_limited: tuple[str, ...]
+
+    @property
+    def limited_by(self) -> str:
+        """Which limits clamped this command: ``none``, ``velocity``, ``position`` or ``position+velocity``."""
+        parts = (["position"] if self.position_limited else []) + (["velocity"] if self.velocity_scale < 1.0 else [])
+        return "+".join(parts) or "none"
+
+
+@dataclass(frozen=True)
+class IbvsControlLaw:
+    """Eq. 30-34 in joint space with position and velocity limits.
+
+    Position limits: joints whose command would cross a limit within one control period are held at the
+    largest admissible velocity and the remaining joints re-solve the task (so the others still serve
+    it). Velocity limits: the whole vector is scaled by one factor, keeping its direction.
+    """
+
+    limits: JointLimits
+    gain: float = 0.5
+    damping: float = 0.0
+    rcond: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.gain) or self.gain <= 0.0:
+            raise ControlLawError(f"gain must be positive, got {self.gain}")
+        if not np.isfinite(self.damping) or self.damping < 0.0:
+            raise ControlLawError(f"damping must be >= 0, got {self.damping}")
+
+    def joint_velocity(self, jacobian: np.ndarray, error: np.ndarray, q: np.ndarray, period: float,
+                       target_feature_velocity: np.ndarray | None = None,
+                       integral_term: np.ndarray | None = None) -> JointCommand:
+        """Joint velocities for feature error ``error = s - s*`` (k), total Jacobian (kx4) and joints ``q``."""
+        n_joints = len(self.limits.names)
+        error = as_finite_array("feature error", error, (None,), ControlLawError)
+        jacobian = as_finite_array("total Jacobian", jacobian, (error.size, n_joints), ControlLawError)
+        q = as_finite_array("joint positions", q, (n_joints,), ControlLawError)
+        if not np.isfinite(period) or period <= 0.0:
+            raise ControlLawError(f"control period must be positive, got {period}")
+        task = -self.gain * error
+        for name, term in (("target feature velocity", target_feature_velocity), ("integral term", integral_term)):
+            if term is not None:
+                task = task - as_finite_array(name, term, (error.size,), ControlLawError)
+        velocity, held = self._solve_within_position_limits(jacobian, task, q, period)
+        ratios = np.abs(velocity) / self.limits.velocity
+        scale = 1.0 / ratios.max() if ratios.max() > 1.0 else 1.0
+        return JointCommand(velocity=velocity * scale, error_norm=float(np.linalg.norm(error)),
+                            condition_number=condition_number(jacobian), velocity_scale=float(scale),
+                            position_limited=tuple(self.limits.names[i] for i in np.flatnonzero(held)))
+
+    def _solve_within_position_limits(self, jacobian: np.ndarray, task: np.ndarray, q: np.ndarray,
+                                      period: float) -> tuple[np.ndarray, np.ndarray]:
+        lower, upper = self.limits.velocity_bounds_for_positions(q, period)
+        held = np.zeros(q.size, dtype=bool)
+        velocity = np.zeros(q.size)
+        for _ in range(q.size):
+            free = ~held
+            residual = task - jacobian[:, held] @ velocity[held]
+            velocity[free] = damped_pseudo_inverse(jacobian[:, free], self.damping, self.rcond) @ residual
+            crossing = free & ((velocity < lower) | (velocity > upper))
+            if not crossing.any():
+                break
+            velocity[crossing] = np.clip(velocity[crossing], lower[crossing], upper[crossing])
+            held |= crossing
+            if held.all():
+                break
+        return np.clip(velocity, lower, upper), held

@@ -1,0 +1,1 @@
+"""Stereo camera source (simulator topics, USB, files), stereo calibration and rectification."""

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>target_predictor</name>
+  <version>0.1.0</version>
+  <description>Estimates and predicts the target's motion in image space (none, KF, EKF, RLS).</description>
+  <maintainer email="ibvs@example.com">Stereo IBVS maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <depend>ibvs_common</depend>
+  <depend>scara_description</depend>
+  <depend>rclpy</depend>
+  <depend>sensor_msgs</depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
