@@ -34,7 +34,7 @@ fi
 
 echo "setup: colcon build --symlink-install"
 (
-  cd ros2_ws
+  cd ros2_ws && mkdir -p log
   export PATH="$VENV/bin:$PATH"
   colcon --log-base log build --symlink-install --event-handlers console_cohesion- summary- status- \
     > log/colcon_build.out 2>&1 || { cat log/colcon_build.out; exit 1; }
