@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_controller.control_law import IbvsControlLaw, JointLimits
+from ibvs_controller.control_law import IbvsControlLaw
+from scara_description.kinematics import JointLimits
 from ibvs_controller.kinematic_loop import (camera_points, feature_vector, interaction_for, observe,
                                             run_kinematic_loop, table_square)
 from ibvs_controller.total_jacobian import total_jacobian

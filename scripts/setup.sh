@@ -28,6 +28,11 @@ if [ "$(cat "$VENV/.ibvs-pkgs" 2>/dev/null)" != "$pkg_hash" ]; then
   for xml in "${packages[@]}"; do
     "${PIP[@]}" install --no-deps --no-build-isolation -e "$(dirname "$xml")" > "$VENV/.ibvs-pip.log" 2>&1 \
       || { cat "$VENV/.ibvs-pip.log"; exit 1; }
+    # setup.cfg puts executables in <prefix>/lib/<package>/ (where `ros2 run` looks); link them into bin/
+    pkg="$(basename "$(dirname "$xml")")"
+    for exe in "$VENV/lib/$pkg"/*; do
+      [ -f "$exe" ] && ln -sf "$exe" "$VENV/bin/$(basename "$exe")"
+    done
   done
   echo "$pkg_hash" > "$VENV/.ibvs-pkgs"
 fi

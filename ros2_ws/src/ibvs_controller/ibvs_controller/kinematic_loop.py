@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ibvs_controller.control_law import IbvsControlLaw, JointLimits
+from ibvs_controller.control_law import IbvsControlLaw
+from scara_description.kinematics import JointLimits
 from ibvs_controller.interaction import (general_stereo_interaction_matrix, point_interaction_matrix,
                                          stereo_interaction_matrix)
 from ibvs_controller.total_jacobian import total_jacobian

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.control_law import (ControlLawError, IbvsControlLaw, JointLimits, condition_number,
+from ibvs_controller.control_law import (ControlLawError, IbvsControlLaw, condition_number,
                                          damped_pseudo_inverse)
-from scara_description.kinematics import ScaraKinematics
+from scara_description.kinematics import JointLimits, ScaraKinematics
 
 KIN = ScaraKinematics()
 LIMITS = JointLimits.from_kinematics(KIN)

@@ -26,6 +26,30 @@ class UnreachablePoseError(IbvsInputError):
 
 
 @dataclass(frozen=True)
+class JointLimits:
+    """Position box and velocity magnitudes of each joint."""
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+
+    @classmethod
+    def from_kinematics(cls, kinematics: "ScaraKinematics") -> "JointLimits":
+        """The limits stored with a robot model."""
+        return cls(kinematics.joint_names, kinematics.lower, kinematics.upper, kinematics.velocity_limits)
+
+    def velocity_bounds_for_positions(self, q: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
+        """The joint-velocity box that keeps every joint inside its position limits for ``period`` s.
+
+        The box always contains 0; a joint at (or past) a limit may only move back.
+        """
+        lower = np.minimum(0.0, (self.lower - q) / period)
+        upper = np.maximum(0.0, (self.upper - q) / period)
+        return lower, upper
+
+
+@dataclass(frozen=True)
 class ScaraKinematics:
     """Forward kinematics, geometric Jacobian and inverse kinematics of the SCARA.
 

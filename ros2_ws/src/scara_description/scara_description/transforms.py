@@ -69,3 +69,15 @@ def vee(skew_matrix: np.ndarray) -> np.ndarray:
     """The vector ``a`` of a skew-symmetric matrix ``[a]x`` (antisymmetric part taken)."""
     m = 0.5 * (skew_matrix - skew_matrix.T)
     return np.array([m[2, 1], m[0, 2], m[1, 0]])
+
+
+def quaternion_from_matrix(rotation: np.ndarray) -> list[float]:
+    """Unit quaternion ``[x, y, z, w]`` of a rotation matrix (ROS / PyBullet order)."""
+    w = np.sqrt(max(0.0, 1.0 + rotation[0, 0] + rotation[1, 1] + rotation[2, 2])) / 2.0
+    x = np.copysign(np.sqrt(max(0.0, 1.0 + rotation[0, 0] - rotation[1, 1] - rotation[2, 2])) / 2.0,
+                    rotation[2, 1] - rotation[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1.0 - rotation[0, 0] + rotation[1, 1] - rotation[2, 2])) / 2.0,
+                    rotation[0, 2] - rotation[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1.0 - rotation[0, 0] - rotation[1, 1] + rotation[2, 2])) / 2.0,
+                    rotation[1, 0] - rotation[0, 1])
+    return [float(x), float(y), float(z), float(w)]

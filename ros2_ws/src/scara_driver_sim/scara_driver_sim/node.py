@@ -1,12 +1,337 @@
-"""rclpy entry point of the scara_driver node (a placeholder until its issue implements it)."""
+"""rclpy face of the SCARA driver: commands in, joint states / clock / images / diagnostics out.
+
+The safety layer (:mod:`scara_driver_sim.safety`) sits between every command and the backend. The
+PyBullet backend runs in a simulation thread owned by this node; service requests that touch the world
+(gripper, reset) are executed by that thread between physics steps.
+"""
 from __future__ import annotations
 
-from typing import Sequence
+import queue
+import threading
+import time
+from pathlib import Path
+from typing import Callable, Sequence
 
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Float64MultiArray, Header
+from std_srvs.srv import SetBool, Trigger
+
+from ibvs_common.diagnostics import DiagnosticsPublisher
+from ibvs_common.image_conversion import to_image_msg
 from ibvs_common.node_runner import run_node
-from ibvs_common.placeholder import PlaceholderNode
+from ibvs_common.parameters import declare
+from ibvs_common.paths import package_share
+from scara_description.kinematics import JointLimits, ScaraKinematics
+from scara_description.transforms import quaternion_from_matrix
+from scara_driver_sim.safety import CommandRejected, SafetyGate, velocities_from_array, velocities_from_named
+from scara_driver_sim.scenario import load_scenario
+from scara_driver_sim.world import SimWorld
+
+FRAME_EPSILON = 1e-9
+
+
+def to_time_msg(seconds: float) -> Time:
+    """builtin_interfaces/Time of a non-negative time in seconds (nanosecond rounding)."""
+    nanoseconds = int(round(seconds * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def to_seconds(stamp: Time) -> float:
+    """Seconds of a builtin_interfaces/Time."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStamped:
+    """PoseStamped of a 4x4 transform."""
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pose[:3, 3])
+    qx, qy, qz, qw = quaternion_from_matrix(pose[:3, :3])
+    msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = qx, qy, qz, qw
+    return msg
+
+
+class ScaraDriverNode(Node):
+    """The driver node with its PyBullet backend."""
+
+    def __init__(self) -> None:
+        super().__init__("scara_driver")
+        self.kinematics = ScaraKinematics()
+        backend = declare(self, "backend", "pybullet", "robot backend", choices=("pybullet", "serial"),
+                          read_only=True)
+        if backend != "pybullet":
+            raise ValueError("backend 'serial' is not implemented yet (hardware issue); use 'pybullet'")
+        scenario_file = declare(self, "scenario_file", "", "scenario YAML (empty: static_aruco)", read_only=True)
+        self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
+                                 choices=("realtime", "lockstep"), read_only=True)
+        renderer = declare(self, "renderer", "auto", "PyBullet renderer", choices=("auto", "tiny", "egl"),
+                           read_only=True)
+        physics_rate = declare(self, "physics_rate", 240.0, "physics steps per second (Hz)", minimum=60.0,
+                               maximum=2000.0, read_only=True)
+        self.joint_state_period = 1.0 / declare(self, "joint_state_rate", 100.0, "joint state rate (Hz)",
+                                                minimum=1.0, maximum=1000.0)
+        watchdog = declare(self, "watchdog_timeout", 0.1, "s without a valid command before zero velocity",
+                           minimum=0.01, maximum=5.0)
+        max_command_age = declare(self, "max_command_age", 0.5,
+                                  "reject stamped commands older (or further in the future) than this (s)",
+                                  minimum=0.01, maximum=60.0)
+        self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "wall s to wait for a frame's answer",
+                                        minimum=0.05, maximum=60.0)
+        self.publish_images = declare(self, "publish_images", True, "render and publish the stereo images")
+        path = Path(scenario_file) if scenario_file else \
+            package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+        self.scenario = load_scenario(path)
+        self.gate = SafetyGate(JointLimits.from_kinematics(self.kinematics), watchdog_timeout=watchdog,
+                               max_command_age=max_command_age)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._requests: queue.Queue[tuple[Callable[[], object], queue.Queue]] = queue.Queue()
+        self._answers: dict[float, np.ndarray] = {}
+        self._answer_ready = threading.Condition()
+        self._running = threading.Event()
+        self._lockstep_timeouts = 0
+        self._frames = 0
+        self._rtf = 0.0
+        self._rng = np.random.default_rng(self.scenario.seed)
+        self._create_interfaces()
+        self._diagnostics = DiagnosticsPublisher(self, "driver", hardware_id="pybullet")
+        self.create_timer(0.5, self._report, clock=self._steady)
+        self._running.set()
+        self._world_ready: queue.Queue[SimWorld | BaseException] = queue.Queue(maxsize=1)
+        self._thread = threading.Thread(target=self._run_world, args=(renderer, physics_rate), name="scara_sim",
+                                        daemon=True)
+        self._thread.start()
+        world = self._world_ready.get()
+        if isinstance(world, BaseException):
+            raise world
+        self.world = world
+        self.get_logger().info(f"scenario {self.scenario.name} ({path}), {self.time_mode}, "
+                               f"renderer {self.world.renderer}")
+
+    def _create_interfaces(self) -> None:
+        self.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_joint_command, 10)
+        self.create_subscription(Float64MultiArray, "/scara/velocity_controller/commands", self._on_array_command, 10)
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        self._image_pubs = [self.create_publisher(type_, f"/stereo/{side}/{name}", qos_profile_sensor_data)
+                            for side in ("left", "right")
+                            for name, type_ in (("image_raw", Image), ("camera_info", CameraInfo))]
+        self._target_pub = self.create_publisher(PoseStamped, "/sim/target_pose", 10)
+        self._camera_pose_pubs = [self.create_publisher(PoseStamped, f"/sim/{side}_camera_pose", 10)
+                                  for side in ("left", "right")]
+        self.create_service(Trigger, "/scara/estop", self._on_estop)
+        self.create_service(Trigger, "/scara/release_estop", self._on_release)
+        self.create_service(SetBool, "/scara/gripper", self._on_gripper)
+        self.create_service(Trigger, "/sim/reset", self._on_reset)
+
+    def _watchdog_now(self) -> float:
+        return self.world.time if self.time_mode == "lockstep" else time.monotonic()
+
+    def _accept(self, velocities: np.ndarray, stamp: Time | None) -> None:
+        stamp_s = None if stamp is None or (stamp.sec == 0 and stamp.nanosec == 0) else to_seconds(stamp)
+        age = None if stamp_s is None else self.world.time - stamp_s
+        try:
+            if self.time_mode == "lockstep" and stamp_s is not None:
+                self.gate.check_stamp_age(age)
+                with self._answer_ready:
+                    self._answers[round(stamp_s, 6)] = velocities
+                    self._answer_ready.notify_all()
+            else:
+                self.gate.submit(velocities, self._watchdog_now(), stamp_age=age)
+        except CommandRejected as exc:
+            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
+
+    def _on_joint_command(self, msg: JointState) -> None:
+        try:
+            velocities = velocities_from_named(list(msg.name), list(msg.velocity), self.kinematics.joint_names)
+        except CommandRejected as exc:
+            self.gate.reject(str(exc))
+            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
+            return
+        self._accept(velocities, msg.header.stamp)
+
+    def _on_array_command(self, msg: Float64MultiArray) -> None:
+        try:
+            velocities = velocities_from_array(list(msg.data), len(self.kinematics.joint_names))
+        except CommandRejected as exc:
+            self.gate.reject(str(exc))
+            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
+            return
+        self._accept(velocities, None)
+
+    def _in_sim_thread(self, action: Callable[[], object], timeout: float = 10.0) -> object:
+        reply: queue.Queue = queue.Queue(maxsize=1)
+        self._requests.put((action, reply))
+        return reply.get(timeout=timeout)
+
+    def _on_estop(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.gate.estop()
+        self.get_logger().warn("E-STOP latched")
+        response.success, response.message = True, "e-stop latched: zero velocity until released"
+        return response
+
+    def _on_release(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.gate.release_estop()
+        response.success, response.message = True, "e-stop released; motion resumes with the next command"
+        return response
+
+    def _on_gripper(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        held = self._in_sim_thread(lambda: self.world.set_suction(request.data))
+        response.success = bool(held) == request.data
+        response.message = ("part held" if held else "nothing within reach of the suction cup") if request.data \
+            else "released"
+        return response
+
+    def _on_reset(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        def reset() -> None:
+            self.world.reset()
+            self.gate.clear_command()
+            with self._answer_ready:
+                self._answers.clear()
+        self._in_sim_thread(reset)
+        response.success, response.message = True, "robot and scenario back at their start"
+        return response
+
+    def _serve_requests(self) -> None:
+        while True:
+            try:
+                action, reply = self._requests.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                reply.put(action())
+            except Exception as exc:  # the caller's service reports it; the sim goes on
+                reply.put(exc)
+
+    def _run_world(self, renderer: str, physics_rate: float) -> None:
+        """The simulation thread: every PyBullet call happens here (EGL contexts are per thread)."""
+        try:
+            world = SimWorld(self.scenario, renderer=renderer, physics_rate=physics_rate, kinematics=self.kinematics)
+        except BaseException as exc:  # reported to the constructor, which raises it
+            self._world_ready.put(exc)
+            return
+        self.world = world
+        self._world_ready.put(world)
+        try:
+            self._simulate()
+        finally:
+            self.gate.estop()
+            for _ in range(3):
+                world.step(np.zeros(len(self.kinematics.joint_names)))
+            self._publish_joint_state(velocity_override=np.zeros(len(self.kinematics.joint_names)))
+            world.close()
+
+    def _simulate(self) -> None:
+        dt = self.world.physics_period
+        frame_period = 1.0 / self.scenario.camera.fps
+        next_frame = self.world.time
+        next_joint_state = self.world.time
+        pending_frame: float | None = None
+        wall_start, sim_start = time.monotonic(), self.world.time
+        while self._running.is_set():
+            self._serve_requests()
+            now = self.world.time
+            if now >= next_frame - FRAME_EPSILON:
+                self._publish_frame(now)
+                pending_frame = now if self.time_mode == "lockstep" else None
+                next_frame += frame_period
+            if pending_frame is not None and now >= pending_frame + self.scenario.latency - FRAME_EPSILON:
+                self._apply_answer(pending_frame)
+                pending_frame = None
+            q, _ = self.world.joint_state()
+            self.world.step(self.gate.output(q, self._watchdog_now(), dt))
+            self._clock_pub.publish(ClockMsg(clock=to_time_msg(self.world.time)))
+            if self.world.time >= next_joint_state - FRAME_EPSILON:
+                self._publish_joint_state()
+                next_joint_state += self.joint_state_period
+            elapsed_wall = time.monotonic() - wall_start
+            elapsed_sim = self.world.time - sim_start
+            self._rtf = elapsed_sim / elapsed_wall if elapsed_wall > 0 else 0.0
+            if self.time_mode == "realtime" and elapsed_sim > elapsed_wall:
+                time.sleep(elapsed_sim - elapsed_wall)
+
+    def _apply_answer(self, frame_time: float) -> None:
+        key = round(frame_time, 6)
+        deadline = time.monotonic() + self.lockstep_timeout
+        with self._answer_ready:
+            while key not in self._answers and self._running.is_set():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0:
+                    break
+                self._answer_ready.wait(min(remaining, 0.05))
+                self._serve_requests()
+            answer = self._answers.pop(key, None)
+            for stale in [k for k in self._answers if k < key]:
+                del self._answers[stale]
+        if answer is None:
+            self._lockstep_timeouts += 1
+            self.gate.submit(np.zeros(len(self.kinematics.joint_names)), self._watchdog_now())
+            if self._running.is_set():
+                self.get_logger().warn(f"lockstep: no answer to frame {frame_time:.3f} s within "
+                                       f"{self.lockstep_timeout} s; going on with zero velocity",
+                                       throttle_duration_sec=2.0)
+        else:
+            self.gate.submit(answer, self._watchdog_now())
+
+    def _publish_frame(self, now: float) -> None:
+        stamp = to_time_msg(now)
+        self._frames += 1
+        left_pose, right_pose = self.world.camera_poses()
+        for publisher, pose in zip(self._camera_pose_pubs, (left_pose, right_pose)):
+            publisher.publish(pose_msg(pose, stamp))
+        self._target_pub.publish(pose_msg(self.world.part_pose(), stamp))
+        if not self.publish_images:
+            return
+        images = self.world.render(self._rng)
+        for index, (side, image) in enumerate(zip(("left", "right"), images)):
+            header = Header(stamp=stamp, frame_id=f"{side}_camera_optical_frame")
+            self._image_pubs[2 * index].publish(to_image_msg(image, "rgb8", header))
+            self._image_pubs[2 * index + 1].publish(self._camera_info(header, side == "right"))
+
+    def _camera_info(self, header: Header, right: bool) -> CameraInfo:
+        cam, spec = self.world.camera, self.scenario.camera
+        tx = -cam.fx * spec.baseline if right and self.world.rig.is_parallel else 0.0
+        return CameraInfo(header=header, width=cam.width, height=cam.height, distortion_model="plumb_bob",
+                          d=list(spec.distortion), k=cam.matrix.reshape(-1).tolist(),
+                          r=np.eye(3).reshape(-1).tolist(),
+                          p=[cam.fx, 0.0, cam.cx, tx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+    def _publish_joint_state(self, velocity_override: np.ndarray | None = None) -> None:
+        q, qd = self.world.joint_state()
+        msg = JointState(name=list(self.kinematics.joint_names), position=q.tolist(),
+                         velocity=(qd if velocity_override is None else velocity_override).tolist())
+        msg.header.stamp = to_time_msg(self.world.time)
+        self._joint_pub.publish(msg)
+
+    def _report(self) -> None:
+        c = self.gate.counters
+        level = "error" if self.gate.estopped else "warn" if self.gate.watchdog_tripped else "ok"
+        message = "E-STOP latched" if self.gate.estopped else \
+            "watchdog: no command, joints held at zero velocity" if self.gate.watchdog_tripped else "running"
+        self._diagnostics.publish(level, message, {
+            "backend": "pybullet", "time_mode": self.time_mode, "renderer": self.world.renderer,
+            "scenario": self.scenario.name, "sim_time_s": f"{self.world.time:.3f}",
+            "real_time_factor": f"{self._rtf:.3f}", "frames": self._frames, "estop": self.gate.estopped,
+            "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
+            "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
+            "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
+            "suction_holding_part": self.world.suction_on})
+
+    def on_shutdown(self) -> None:
+        """Stop the sim thread, bring the robot to rest and publish the final, zero-velocity joint state."""
+        self._running.clear()
+        with self._answer_ready:
+            self._answer_ready.notify_all()
+        self._thread.join(timeout=10.0)
+        self.get_logger().info("robot stopped")
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Run the node until SIGINT/SIGTERM."""
-    return run_node(lambda: PlaceholderNode("scara_driver", "the SCARA driver with its PyBullet backend"), args)
+    """Run the driver until SIGINT/SIGTERM (the robot is stopped before the process exits)."""
+    return run_node(ScaraDriverNode, args)

@@ -1,0 +1,12 @@
+scara_driver:
+  ros__parameters:
+    backend: pybullet            # pybullet | serial (serial: hardware issue)
+    scenario_file: ""            # empty: config/scenarios/static_aruco.yaml of scara_driver_sim
+    time_mode: realtime          # realtime (paced to the wall clock) | lockstep (waits for the pipeline)
+    renderer: auto               # auto | tiny | egl
+    physics_rate: 240.0          # Hz
+    joint_state_rate: 100.0      # Hz
+    watchdog_timeout: 0.1        # s without a valid command -> zero velocity
+    max_command_age: 0.5         # s; older (or this far in the future) stamped commands are rejected
+    lockstep_timeout: 2.0        # wall s to wait for the answer to a frame in lockstep mode
+    publish_images: true

@@ -1,0 +1,300 @@
+"""The PyBullet world: SCARA with suction tool, table, moving part, fixture and the flange stereo rig.
+
+No rclpy here; the driver node owns one :class:`SimWorld` and calls :meth:`step` and :meth:`render`.
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from scara_description.camera import PinholeCamera
+from scara_description.kinematics import ScaraKinematics
+from scara_description.stereo_rig import StereoRig
+from scara_description.transforms import homogeneous, quaternion_from_matrix, rot_z
+from scara_description.urdf import scara_urdf
+from scara_driver_sim.rendering import LensDistortion, add_noise, opengl_projection_matrix, opengl_view_matrix
+from scara_driver_sim.scenario import PartTrajectory, Scenario
+
+RENDERERS = ("auto", "tiny", "egl")
+PLATE_SIZE = 0.05
+PLATE_HEIGHT = 0.004
+MARK_HEIGHT = 0.0005
+MARKER_CELLS = 6
+MARKER_CELL = 0.006
+DISC_RADIUS = 0.03
+DISC_HEIGHT = 0.006
+HOLE_RING_RADIUS = 0.02
+HOLE_RADII = (0.0045, 0.003, 0.003, 0.003)
+CENTRE_HOLE_RADIUS = 0.005
+SUCTION_REACH = 0.012
+ARUCO_DICTIONARY = "DICT_4X4_50"
+ARUCO_ID = 0
+
+
+def egl_available(timeout: float = 60.0) -> bool:
+    """True when PyBullet's EGL renderer works here (probed in a subprocess: a missing EGL kills the process)."""
+    probe = ("import pkgutil, pybullet as p; p.connect(p.DIRECT); "
+             "assert p.loadPlugin(pkgutil.get_loader('eglRenderer').get_filename(), '_eglRendererPlugin') >= 0; "
+             "p.getCameraImage(8, 8, renderer=p.ER_BULLET_HARDWARE_OPENGL)")
+    try:
+        return subprocess.run([sys.executable, "-c", probe], capture_output=True, timeout=timeout).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def aruco_bits() -> np.ndarray:
+    """6x6 cell pattern (1 = black) of the part's marker, border included, row 0 at the marker's top."""
+    import cv2
+
+    dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, ARUCO_DICTIONARY))
+    image = cv2.aruco.generateImageMarker(dictionary, ARUCO_ID, MARKER_CELLS)
+    return (image < 128).astype(int)
+
+
+@dataclass(frozen=True)
+class PartFeatures:
+    """Ground-truth feature points of the part in its own frame (z up, on its top face)."""
+
+    points: np.ndarray
+    names: tuple[str, ...]
+
+
+def part_features(part: str) -> PartFeatures:
+    """Marker corners (ArUco order: top-left, top-right, bottom-right, bottom-left) or hole centres.
+
+    The marker's top edge points along the part's +y axis, its left edge at -x. The round part's holes:
+    centre first, then the big (orientation) hole on +x, then the others counter-clockwise.
+    """
+    if part == "aruco":
+        half, top = MARKER_CELLS * MARKER_CELL / 2.0, PLATE_HEIGHT + MARK_HEIGHT
+        points = np.array([[-half, half, top], [half, half, top], [half, -half, top], [-half, -half, top]])
+        return PartFeatures(points, ("corner_0", "corner_1", "corner_2", "corner_3"))
+    top = DISC_HEIGHT + MARK_HEIGHT
+    holes = [[0.0, 0.0, top]] + [[HOLE_RING_RADIUS * math.cos(k * math.pi / 2), HOLE_RING_RADIUS *
+                                  math.sin(k * math.pi / 2), top] for k in range(4)]
+    return PartFeatures(np.array(holes), ("centre", "hole_0", "hole_1", "hole_2", "hole_3"))
+
+
+class SimWorld:
+    """One PyBullet DIRECT client holding the scene of a scenario."""
+
+    def __init__(self, scenario: Scenario, renderer: str = "auto", physics_rate: float = 240.0,
+                 kinematics: ScaraKinematics | None = None) -> None:
+        import pybullet
+
+        self._pb = pybullet
+        self.scenario = scenario
+        self.kinematics = kinematics or ScaraKinematics()
+        self.renderer = ("egl" if egl_available() else "tiny") if renderer == "auto" else renderer
+        if self.renderer not in ("tiny", "egl"):
+            raise ValueError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
+        spec = scenario.camera
+        self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
+        self.rig = StereoRig(camera=self.camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
+        self.physics_period = 1.0 / physics_rate
+        self.client = pybullet.connect(pybullet.DIRECT)
+        if self.renderer == "egl":
+            import pkgutil
+
+            pybullet.loadPlugin(pkgutil.get_loader("eglRenderer").get_filename(), "_eglRendererPlugin",
+                                physicsClientId=self.client)
+        pybullet.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        pybullet.setTimeStep(self.physics_period, physicsClientId=self.client)
+        pybullet.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
+        self._build_table()
+        self._build_robot()
+        self.part_id = self._build_part(scenario.part)
+        self._build_fixture()
+        self._trajectory = PartTrajectory(scenario, self.physics_period)
+        self._projection = opengl_projection_matrix(self.camera, self.renderer)
+        self._distortion = LensDistortion(self.camera, spec.distortion)
+        self._grasp: int | None = None
+        self._released = False
+        self.time = 0.0
+        self.reset()
+
+    def _call(self, name: str, *args, **kwargs):
+        return getattr(self._pb, name)(*args, physicsClientId=self.client, **kwargs)
+
+    def _box(self, half_extents, rgba, mass=0.0, position=(0, 0, 0), collide=True) -> int:
+        visual = self._call("createVisualShape", self._pb.GEOM_BOX, halfExtents=half_extents, rgbaColor=rgba)
+        collision = self._call("createCollisionShape", self._pb.GEOM_BOX, halfExtents=half_extents) if collide else -1
+        return self._call("createMultiBody", baseMass=mass, baseCollisionShapeIndex=collision,
+                          baseVisualShapeIndex=visual, basePosition=position)
+
+    def _build_table(self) -> None:
+        self._box([0.6, 0.6, 0.01], [0.55, 0.55, 0.52, 1.0], position=(0.2, 0.1, -0.01))
+
+    def _build_robot(self) -> None:
+        self._urdf_dir = tempfile.TemporaryDirectory(prefix="scara_urdf_")
+        urdf = Path(self._urdf_dir.name) / "scara.urdf"
+        urdf.write_text(scara_urdf(self.kinematics, self.rig))
+        self.robot_id = self._call("loadURDF", str(urdf), useFixedBase=True,
+                                   flags=self._pb.URDF_USE_INERTIA_FROM_FILE)
+        joints = {self._call("getJointInfo", self.robot_id, i)[1].decode(): i
+                  for i in range(self._call("getNumJoints", self.robot_id))}
+        links = {self._call("getJointInfo", self.robot_id, i)[12].decode(): i
+                 for i in range(self._call("getNumJoints", self.robot_id))}
+        self.joint_indices = [joints[name] for name in self.kinematics.joint_names]
+        self.flange_link = links["flange"]
+        self.tool_tip_link = links["tool_tip"]
+        for index in self.joint_indices:
+            self._call("changeDynamics", self.robot_id, index, linearDamping=0.0, angularDamping=0.0,
+                       jointDamping=0.0)
+
+    def _mark_shape(self, kind: str, size: float, position: tuple[float, float, float]):
+        if kind == "box":
+            visual = self._call("createVisualShape", self._pb.GEOM_BOX,
+                                halfExtents=[size / 2, size / 2, MARK_HEIGHT / 2], rgbaColor=[0.03, 0.03, 0.03, 1])
+        else:
+            visual = self._call("createVisualShape", self._pb.GEOM_CYLINDER, radius=size, length=MARK_HEIGHT,
+                                rgbaColor=[0.03, 0.03, 0.03, 1])
+        return visual, position
+
+    def _build_part(self, part: str) -> int:
+        if part == "aruco":
+            base_visual = self._call("createVisualShape", self._pb.GEOM_BOX,
+                                     halfExtents=[PLATE_SIZE / 2, PLATE_SIZE / 2, PLATE_HEIGHT / 2],
+                                     rgbaColor=[0.96, 0.96, 0.96, 1])
+            base_collision = self._call("createCollisionShape", self._pb.GEOM_BOX,
+                                        halfExtents=[PLATE_SIZE / 2, PLATE_SIZE / 2, PLATE_HEIGHT / 2])
+            base_height = PLATE_HEIGHT
+            marks = []
+            bits = aruco_bits()
+            for row in range(MARKER_CELLS):
+                for col in range(MARKER_CELLS):
+                    if bits[row, col]:
+                        x = (col - MARKER_CELLS / 2 + 0.5) * MARKER_CELL
+                        y = (MARKER_CELLS / 2 - 0.5 - row) * MARKER_CELL
+                        marks.append(self._mark_shape("box", MARKER_CELL, (x, y, PLATE_HEIGHT / 2 + MARK_HEIGHT / 2)))
+        else:
+            base_visual = self._call("createVisualShape", self._pb.GEOM_CYLINDER, radius=DISC_RADIUS,
+                                     length=DISC_HEIGHT, rgbaColor=[0.8, 0.8, 0.78, 1])
+            base_collision = self._call("createCollisionShape", self._pb.GEOM_CYLINDER, radius=DISC_RADIUS,
+                                        height=DISC_HEIGHT)
+            base_height = DISC_HEIGHT
+            features = part_features("round_part").points
+            radii = (CENTRE_HOLE_RADIUS,) + HOLE_RADII
+            marks = [self._mark_shape("disc", r, (x, y, DISC_HEIGHT / 2 + MARK_HEIGHT / 2))
+                     for r, (x, y, _) in zip(radii, features)]
+        self._part_centre_height = base_height / 2
+        count = len(marks)
+        return self._call("createMultiBody", baseMass=0.05, baseCollisionShapeIndex=base_collision,
+                          baseVisualShapeIndex=base_visual, basePosition=(0, 0, base_height / 2),
+                          linkMasses=[1e-4] * count, linkCollisionShapeIndices=[-1] * count,
+                          linkVisualShapeIndices=[m[0] for m in marks], linkPositions=[m[1] for m in marks],
+                          linkOrientations=[[0, 0, 0, 1]] * count, linkInertialFramePositions=[[0, 0, 0]] * count,
+                          linkInertialFrameOrientations=[[0, 0, 0, 1]] * count, linkParentIndices=[0] * count,
+                          linkJointTypes=[self._pb.JOINT_FIXED] * count, linkJointAxis=[[0, 0, 1]] * count)
+
+    def _build_fixture(self) -> None:
+        x, y, yaw = self.scenario.fixture
+        rotation = rot_z(yaw)
+        half = PLATE_SIZE / 2 + 0.006
+        for sx, sy, hx, hy in ((1, 0, 0.003, half), (-1, 0, 0.003, half), (0, 1, half, 0.003), (0, -1, half, 0.003)):
+            offset = rotation @ np.array([sx * half, sy * half, 0.0])
+            body = self._box([hx, hy, 0.004], [0.15, 0.25, 0.6, 1.0], position=(x + offset[0], y + offset[1], 0.004))
+            quaternion = self._call("getQuaternionFromEuler", [0.0, 0.0, yaw])
+            self._call("resetBasePositionAndOrientation", body, (x + offset[0], y + offset[1], 0.004), quaternion)
+
+    def reset(self) -> None:
+        """Robot at the scenario's start joints, at rest; the part back on its path at time 0; suction off."""
+        self.set_suction(False)
+        self._released = False
+        for index, value in zip(self.joint_indices, self.scenario.robot_start):
+            self._call("resetJointState", self.robot_id, index, value, 0.0)
+        self._path_origin = self.time
+        self._place_part_on_path()
+
+    def _place_part_on_path(self) -> None:
+        x, y, yaw = self._trajectory.pose(self.time - self._path_origin)
+        quaternion = self._call("getQuaternionFromEuler", [0.0, 0.0, yaw])
+        self._call("resetBasePositionAndOrientation", self.part_id, (x, y, self._part_centre_height), quaternion)
+        self._call("resetBaseVelocity", self.part_id, [0, 0, 0], [0, 0, 0])
+
+    def step(self, joint_velocity: np.ndarray) -> None:
+        """Command joint velocities (already made safe by the caller) and advance one physics period."""
+        self._call("setJointMotorControlArray", self.robot_id, self.joint_indices, self._pb.VELOCITY_CONTROL,
+                   targetVelocities=[float(v) for v in joint_velocity], forces=[500.0, 300.0, 800.0, 50.0])
+        if self._grasp is None and not self._released:
+            self._place_part_on_path()
+        self._call("stepSimulation")
+        self.time += self.physics_period
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions and velocities in the kinematics' order."""
+        states = self._call("getJointStates", self.robot_id, self.joint_indices)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def link_pose(self, link: int) -> np.ndarray:
+        """World pose (4x4) of a robot link frame (URDF frame, not the inertial frame)."""
+        state = self._call("getLinkState", self.robot_id, link, computeForwardKinematics=True)
+        rotation = np.array(self._call("getMatrixFromQuaternion", state[5])).reshape(3, 3)
+        return homogeneous(rotation, np.array(state[4]))
+
+    def camera_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """World poses of the left and right optical frames."""
+        flange = self.link_pose(self.flange_link)
+        return flange @ self.rig.flange_to_left, flange @ self.rig.flange_to_right
+
+    def part_pose(self) -> np.ndarray:
+        """World pose (4x4) of the part's frame (centre of its base, z up)."""
+        position, quaternion = self._call("getBasePositionAndOrientation", self.part_id)
+        rotation = np.array(self._call("getMatrixFromQuaternion", quaternion)).reshape(3, 3)
+        return homogeneous(rotation, np.array(position) - rotation @ np.array([0, 0, self._part_centre_height]))
+
+    def part_feature_points(self) -> np.ndarray:
+        """Ground-truth feature points of the part in the world frame (Nx3)."""
+        pose = self.part_pose()
+        return part_features(self.scenario.part).points @ pose[:3, :3].T + pose[:3, 3]
+
+    def render(self, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right RGB images (HxWx3 uint8) through the rig's pinhole cameras."""
+        images = []
+        renderer = self._pb.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else self._pb.ER_TINY_RENDERER
+        for pose in self.camera_poses():
+            _, _, rgba, _, _ = self._call("getCameraImage", self.camera.width, self.camera.height,
+                                          opengl_view_matrix(pose), self._projection, renderer=renderer,
+                                          flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
+            rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width, 4)[:, :, :3]
+            image = self._distortion.apply(np.ascontiguousarray(rgb))
+            images.append(add_noise(image, self.scenario.camera.noise_std, rng) if rng is not None else image)
+        return images[0], images[1]
+
+    @property
+    def suction_on(self) -> bool:
+        """True while the suction tool holds the part."""
+        return self._grasp is not None
+
+    def set_suction(self, on: bool) -> bool:
+        """Switch suction; on grips the part if it is within reach of the tool tip. Returns whether held."""
+        if not on:
+            if self._grasp is not None:
+                self._call("removeConstraint", self._grasp)
+                self._grasp = None
+                self._released = True
+            return False
+        if self._grasp is None:
+            tip = self.link_pose(self.tool_tip_link)
+            part = self.part_pose()
+            top = part[:3, 3] + part[:3, 2] * 2.0 * self._part_centre_height
+            if np.linalg.norm(tip[:3, 3] - top) <= SUCTION_REACH:
+                relative = np.linalg.inv(tip) @ part
+                quaternion = quaternion_from_matrix(relative[:3, :3])
+                self._grasp = self._call("createConstraint", self.robot_id, self.tool_tip_link, self.part_id, -1,
+                                         self._pb.JOINT_FIXED, [0, 0, 0], relative[:3, 3].tolist(),
+                                         [0, 0, -self._part_centre_height], quaternion, [0, 0, 0, 1])
+        return self._grasp is not None
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client."""
+        if self._pb.isConnected(self.client):
+            self._pb.disconnect(self.client)
+        self._urdf_dir.cleanup()
+

@@ -1,0 +1,149 @@
+"""The PyBullet world: kinematics match the model, images obey the pinhole model, grasping, determinism."""
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+
+from scara_description.transforms import invert_transform
+from scara_description.urdf import TOOL_LENGTH
+from scara_driver_sim.scenario import CameraSpec, Scenario
+from scara_driver_sim.world import SimWorld, egl_available, part_features
+
+RENDERERS = ["tiny"] + (["egl"] if egl_available() else [])
+ROUND = Scenario(name="round", part="round_part", part_start=(0.31, 0.235, 0.4))
+
+
+@pytest.fixture(scope="module", params=RENDERERS)
+def round_world(request):
+    world = SimWorld(ROUND, renderer=request.param)
+    yield world
+    world.close()
+
+
+def project(world, points, pose, distortion=None):
+    in_camera = points @ invert_transform(pose)[:3, :3].T + invert_transform(pose)[:3, 3]
+    if distortion is None:
+        return world.camera.project(in_camera)
+    projected, _ = cv2.projectPoints(in_camera, np.zeros(3), np.zeros(3), world.camera.matrix, np.array(distortion))
+    return projected.reshape(-1, 2)
+
+
+def dark_blob_centroids(image, seeds):
+    """Centroid of darkness (255 - grey) in a window around each expected point."""
+    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY).astype(float)
+    darkness = np.clip(90.0 - grey, 0.0, None)
+    centroids = []
+    for u, v in seeds:
+        u0, v0 = int(round(u)), int(round(v))
+        window = darkness[v0 - 14:v0 + 15, u0 - 14:u0 + 15]
+        vs, us = np.mgrid[v0 - 14:v0 + 15, u0 - 14:u0 + 15]
+        centroids.append([(window * us).sum() / window.sum(), (window * vs).sum() / window.sum()])
+    return np.array(centroids)
+
+
+def test_flange_link_matches_the_kinematic_model(round_world):
+    for q in ([0.3, 1.2, 0.05, 0.3], [-1.0, -0.5, 0.12, 4.0], [2.0, 2.2, 0.0, -5.5]):
+        q = np.array(q)
+        for index, value in zip(round_world.joint_indices, q):
+            round_world._call("resetJointState", round_world.robot_id, index, value, 0.0)
+        np.testing.assert_allclose(round_world.link_pose(round_world.flange_link),
+                                   round_world.kinematics.forward(q), atol=1e-7)
+    round_world.reset()
+
+
+def test_rendered_images_obey_the_pinhole_model(round_world):
+    left, right = round_world.render()
+    points = round_world.part_feature_points()
+    for image, pose in zip((left, right), round_world.camera_poses()):
+        expected = project(round_world, points, pose)
+        found = dark_blob_centroids(image, expected)
+        assert np.abs(found - expected).max() < 0.25, (round_world.renderer, found - expected)
+
+
+def test_lens_distortion_follows_the_plumb_bob_model():
+    c920 = (0.12, -0.26, 0.0, 0.0, 0.10)
+    scenario = dataclasses.replace(ROUND, camera=CameraSpec(distortion=c920),
+                                   part_start=(0.34, 0.27, 0.4))
+    world = SimWorld(scenario, renderer="tiny")
+    try:
+        left, _ = world.render()
+        pose = world.camera_poses()[0]
+        points = world.part_feature_points()
+        distorted = project(world, points, pose, c920)
+        assert np.linalg.norm(distorted - project(world, points, pose), axis=1).max() > 1.5
+        assert np.abs(dark_blob_centroids(left, distorted) - distorted).max() < 0.35
+    finally:
+        world.close()
+
+
+def test_marker_part_is_detected_at_its_projected_corners():
+    world = SimWorld(dataclasses.replace(ROUND, part="aruco"), renderer="tiny")
+    try:
+        left, _ = world.render()
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_4X4_50), parameters)
+        corners, ids, _ = detector.detectMarkers(cv2.cvtColor(left, cv2.COLOR_RGB2GRAY))
+        assert ids is not None and ids.ravel().tolist() == [0]
+        expected = project(world, world.part_feature_points(), world.camera_poses()[0])
+        assert np.abs(corners[0].reshape(4, 2) - expected).max() < 0.5
+    finally:
+        world.close()
+
+
+def test_joints_follow_velocity_commands():
+    world = SimWorld(ROUND, renderer="tiny")
+    try:
+        q0, _ = world.joint_state()
+        command = np.array([0.1, -0.2, 0.02, 0.5])
+        for _ in range(240):
+            world.step(command)
+        q1, qd = world.joint_state()
+        np.testing.assert_allclose(q1 - q0, command, rtol=0.01, atol=2e-4)
+        np.testing.assert_allclose(qd, command, rtol=0.01, atol=1e-4)
+    finally:
+        world.close()
+
+
+def test_suction_grasps_the_part_only_within_reach_and_lifts_it():
+    x, y, _ = ROUND.part_start
+    top = part_features("round_part").points[0, 2]
+    kinematics = SimWorld.__init__.__globals__["ScaraKinematics"]()
+    q_grasp = kinematics.inverse(np.array([x, y, top + TOOL_LENGTH + 0.003]), 0.0)
+    world = SimWorld(dataclasses.replace(ROUND, robot_start=tuple(q_grasp)), renderer="tiny")
+    try:
+        assert world.set_suction(True)
+        for _ in range(240):
+            world.step(np.array([0.0, 0.0, -0.05, 0.0]))
+        assert world.part_pose()[2, 3] > 0.04
+        world.set_suction(False)
+        for _ in range(240):
+            world.step(np.zeros(4))
+        assert world.part_pose()[2, 3] < 0.005
+        world.reset()
+        assert world.part_pose()[2, 3] < 0.005 and not world.suction_on
+    finally:
+        world.close()
+    far = SimWorld(ROUND, renderer="tiny")
+    try:
+        assert not far.set_suction(True)
+    finally:
+        far.close()
+
+
+def test_same_commands_give_bit_identical_runs():
+    def run():
+        world = SimWorld(dataclasses.replace(ROUND, camera=CameraSpec(width=160, height=120, fx=155.5, fy=155.5,
+                                                                      cx=80.0, cy=60.0, noise_std=2.0)),
+                         renderer="tiny")
+        rng = np.random.default_rng(3)
+        try:
+            for k in range(120):
+                world.step(np.array([0.05 * np.sin(k / 10), 0.1, 0.01, -0.2]))
+            return world.joint_state()[0], world.render(rng)[0]
+        finally:
+            world.close()
+    (q_a, image_a), (q_b, image_b) = run(), run()
+    np.testing.assert_array_equal(q_a, q_b)
+    np.testing.assert_array_equal(image_a, image_b)
