@@ -1,8 +1,9 @@
 description: simulated pipeline, static part
-use_sim_time: false
+use_sim_time: true
 nodes:
   - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0}
-  - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node, stop_rank: 1}
+  - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node, stop_rank: 1,
+     parameters: ['scara_driver_sim:config/scara_driver.yaml']}
   - {name: stereo_camera, package: stereo_camera, executable: stereo_camera_node}
   - {name: feature_tracker, package: feature_tracker, executable: feature_tracker_node}
   - {name: target_predictor, package: target_predictor, executable: target_predictor_node}

@@ -8,6 +8,7 @@ command) while the context is still valid, then shuts rclpy down.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from typing import Callable, Sequence
 
@@ -21,8 +22,16 @@ from ibvs_common.ros_env import apply_ros_environment
 SPIN_PERIOD_S = 0.05
 
 
+STARTUP_ERROR_EXIT_CODE = 2
+
+
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code."""
+    """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code.
+
+    A ``ValueError`` while creating the node (a bad parameter, calibration or scenario file; the
+    product's input errors are ValueErrors that name the bad item) ends the process with one clear
+    line on stderr and exit code 2 instead of a traceback.
+    """
     apply_ros_environment()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -31,7 +40,11 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     node = None
     executor = SingleThreadedExecutor()
     try:
-        node = make_node()
+        try:
+            node = make_node()
+        except ValueError as exc:
+            print(f"start-up failed: {exc}", file=sys.stderr, flush=True)
+            return STARTUP_ERROR_EXIT_CODE
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)

@@ -35,6 +35,9 @@ from scara_driver_sim.scenario import load_scenario
 from scara_driver_sim.world import SimWorld
 
 FRAME_EPSILON = 1e-9
+REST_STEPS = 240
+LOCKSTEP_RESEND_S = 0.25
+REST_VELOCITY = 1e-4
 
 
 def to_time_msg(seconds: float) -> Time:
@@ -97,6 +100,7 @@ class ScaraDriverNode(Node):
         self._running = threading.Event()
         self._lockstep_timeouts = 0
         self._frames = 0
+        self._last_frame: list[tuple[object, object]] = []
         self._rtf = 0.0
         self._rng = np.random.default_rng(self.scenario.seed)
         self._create_interfaces()
@@ -115,7 +119,8 @@ class ScaraDriverNode(Node):
                                f"renderer {self.world.renderer}")
 
     def _create_interfaces(self) -> None:
-        self.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_joint_command, 10)
+        self._command_sub = self.create_subscription(JointState, "/scara/joint_velocity_cmd",
+                                                     self._on_joint_command, 10)
         self.create_subscription(Float64MultiArray, "/scara/velocity_controller/commands", self._on_array_command, 10)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
@@ -134,15 +139,20 @@ class ScaraDriverNode(Node):
         return self.world.time if self.time_mode == "lockstep" else time.monotonic()
 
     def _accept(self, velocities: np.ndarray, stamp: Time | None) -> None:
-        stamp_s = None if stamp is None or (stamp.sec == 0 and stamp.nanosec == 0) else to_seconds(stamp)
-        age = None if stamp_s is None else self.world.time - stamp_s
+        """Hand a validated command to the gate (realtime) or file it as the answer to a frame (lockstep).
+
+        In lockstep a JointState answers the frame whose stamp it carries (frame 0 has stamp 0); in realtime
+        a zero stamp means "unstamped" and skips the age check. Array commands carry no stamp at all.
+        """
+        stamp_s = None if stamp is None else to_seconds(stamp)
         try:
             if self.time_mode == "lockstep" and stamp_s is not None:
-                self.gate.check_stamp_age(age)
+                self.gate.check_stamp_age(self.world.time - stamp_s)
                 with self._answer_ready:
                     self._answers[round(stamp_s, 6)] = velocities
                     self._answer_ready.notify_all()
             else:
+                age = None if not stamp_s else self.world.time - stamp_s
                 self.gate.submit(velocities, self._watchdog_now(), stamp_age=age)
         except CommandRejected as exc:
             self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
@@ -221,13 +231,30 @@ class ScaraDriverNode(Node):
         try:
             self._simulate()
         finally:
-            self.gate.estop()
-            for _ in range(3):
-                world.step(np.zeros(len(self.kinematics.joint_names)))
-            self._publish_joint_state(velocity_override=np.zeros(len(self.kinematics.joint_names)))
+            self._bring_to_rest(world)
             world.close()
 
+    def _bring_to_rest(self, world: SimWorld) -> None:
+        """Latch the gate and command zero until the joints are at rest; publish that final state."""
+        self.gate.estop()
+        zero = np.zeros(len(self.kinematics.joint_names))
+        for _ in range(REST_STEPS):
+            world.step(zero)
+            if np.abs(world.joint_state()[1]).max() < REST_VELOCITY:
+                break
+        self._publish_joint_state()
+
+    def _pipeline_connected(self) -> bool:
+        images_seen = not self.publish_images or self._image_pubs[0].get_subscription_count() > 0
+        return images_seen and self._command_sub.get_publisher_count() > 0
+
     def _simulate(self) -> None:
+        if self.time_mode == "lockstep":
+            self.get_logger().info("lockstep: holding sim time at 0 until images are subscribed and "
+                                   "commands published")
+            while self._running.is_set() and not self._pipeline_connected():
+                self._serve_requests()
+                time.sleep(0.01)
         dt = self.world.physics_period
         frame_period = 1.0 / self.scenario.camera.fps
         next_frame = self.world.time
@@ -258,7 +285,9 @@ class ScaraDriverNode(Node):
 
     def _apply_answer(self, frame_time: float) -> None:
         key = round(frame_time, 6)
-        deadline = time.monotonic() + self.lockstep_timeout
+        start = time.monotonic()
+        deadline = start + self.lockstep_timeout
+        resend_at = start + LOCKSTEP_RESEND_S
         with self._answer_ready:
             while key not in self._answers and self._running.is_set():
                 remaining = deadline - time.monotonic()
@@ -266,6 +295,9 @@ class ScaraDriverNode(Node):
                     break
                 self._answer_ready.wait(min(remaining, 0.05))
                 self._serve_requests()
+                if time.monotonic() >= resend_at:
+                    self._resend_frame()
+                    resend_at += LOCKSTEP_RESEND_S
             answer = self._answers.pop(key, None)
             for stale in [k for k in self._answers if k < key]:
                 del self._answers[stale]
@@ -282,6 +314,8 @@ class ScaraDriverNode(Node):
     def _publish_frame(self, now: float) -> None:
         stamp = to_time_msg(now)
         self._frames += 1
+        self._clock_pub.publish(ClockMsg(clock=stamp))
+        self._publish_joint_state()
         left_pose, right_pose = self.world.camera_poses()
         for publisher, pose in zip(self._camera_pose_pubs, (left_pose, right_pose)):
             publisher.publish(pose_msg(pose, stamp))
@@ -289,10 +323,17 @@ class ScaraDriverNode(Node):
         if not self.publish_images:
             return
         images = self.world.render(self._rng)
+        self._last_frame = []
         for index, (side, image) in enumerate(zip(("left", "right"), images)):
             header = Header(stamp=stamp, frame_id=f"{side}_camera_optical_frame")
-            self._image_pubs[2 * index].publish(to_image_msg(image, "rgb8", header))
-            self._image_pubs[2 * index + 1].publish(self._camera_info(header, side == "right"))
+            self._last_frame += [(self._image_pubs[2 * index], to_image_msg(image, "rgb8", header)),
+                                 (self._image_pubs[2 * index + 1], self._camera_info(header, side == "right"))]
+        self._resend_frame()
+
+    def _resend_frame(self) -> None:
+        """(Re)publish the last frame's images and camera_info (lockstep resends a frame nobody answered)."""
+        for publisher, msg in self._last_frame:
+            publisher.publish(msg)
 
     def _camera_info(self, header: Header, right: bool) -> CameraInfo:
         cam, spec = self.world.camera, self.scenario.camera
@@ -302,10 +343,9 @@ class ScaraDriverNode(Node):
                           r=np.eye(3).reshape(-1).tolist(),
                           p=[cam.fx, 0.0, cam.cx, tx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 0.0, 1.0, 0.0])
 
-    def _publish_joint_state(self, velocity_override: np.ndarray | None = None) -> None:
+    def _publish_joint_state(self) -> None:
         q, qd = self.world.joint_state()
-        msg = JointState(name=list(self.kinematics.joint_names), position=q.tolist(),
-                         velocity=(qd if velocity_override is None else velocity_override).tolist())
+        msg = JointState(name=list(self.kinematics.joint_names), position=q.tolist(), velocity=qd.tolist())
         msg.header.stamp = to_time_msg(self.world.time)
         self._joint_pub.publish(msg)
 

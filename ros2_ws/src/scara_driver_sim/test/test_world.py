@@ -87,7 +87,9 @@ def test_marker_part_is_detected_at_its_projected_corners():
         corners, ids, _ = detector.detectMarkers(cv2.cvtColor(left, cv2.COLOR_RGB2GRAY))
         assert ids is not None and ids.ravel().tolist() == [0]
         expected = project(world, world.part_feature_points(), world.camera_poses()[0])
-        assert np.abs(corners[0].reshape(4, 2) - expected).max() < 0.5
+        # the marker is drawn where it should be, in ArUco corner order; sub-pixel accuracy of the
+        # renderer itself is checked on disc centroids above (ArUco's corner refinement is ~1 px here)
+        assert np.abs(corners[0].reshape(4, 2) - expected).max() < 1.5
     finally:
         world.close()
 

@@ -1,0 +1,125 @@
+"""Benchmark of the PyBullet simulator: physics step, rendering, real-time factor, lockstep throughput.
+
+Prints the figures and writes them as JSON (default results/simulator.json). The real-time factor is
+simulated seconds per wall second with two cameras rendered at 30 Hz and physics at 240 Hz, in-process;
+lockstep throughput is the same through the ROS graph: the driver node in lockstep mode and an
+answering node that replies to every frame (images crossing processes over DDS).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ibvs_common.ros_env import ros_environment
+from scara_driver_sim.scenario import CameraSpec, Scenario
+from scara_driver_sim.world import SimWorld, egl_available
+
+SIZES = {"640x480": CameraSpec(), "320x240": CameraSpec(width=320, height=240, fx=311.0, fy=311.0, cx=160.0,
+                                                        cy=120.5)}
+
+
+def in_process(renderer: str, camera: CameraSpec, sim_seconds: float) -> dict[str, float]:
+    """Physics step and render times, and the real-time factor, without ROS."""
+    world = SimWorld(dataclasses.replace(Scenario(), camera=camera), renderer=renderer)
+    try:
+        command = np.array([0.05, -0.05, 0.0, 0.1])
+        steps = np.empty(240)
+        for i in range(steps.size):
+            start = time.perf_counter()
+            world.step(command)
+            steps[i] = time.perf_counter() - start
+        renders = np.empty(10)
+        for i in range(renders.size):
+            start = time.perf_counter()
+            world.render()
+            renders[i] = time.perf_counter() - start
+        frames = int(sim_seconds * camera.fps)
+        start = time.perf_counter()
+        for _ in range(frames):
+            world.render()
+            for _ in range(int(240 / camera.fps)):
+                world.step(command)
+        wall = time.perf_counter() - start
+    finally:
+        world.close()
+    return {"physics_step_us": float(np.median(steps) * 1e6), "render_pair_ms": float(np.median(renders) * 1e3),
+            "real_time_factor": frames / camera.fps / wall}
+
+
+def lockstep_throughput(renderer: str, camera: CameraSpec, wall_seconds: float) -> dict[str, float]:
+    """Sim seconds per wall second of the driver node in lockstep, answered by a node in this process."""
+    import rclpy
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import Image, JointState
+
+    from ibvs_common.processes import ManagedProcess, find_executable
+
+    with tempfile.TemporaryDirectory() as tmp:
+        scenario = Path(tmp) / "scenario.yaml"
+        fields = dataclasses.asdict(camera)
+        fields["distortion"] = list(fields["distortion"])
+        scenario.write_text(json.dumps({"name": "bench", "camera": fields}))
+        env = ros_environment(log_dir=tmp)
+        os.environ.update(env)
+        driver = ManagedProcess("driver", [find_executable("scara_driver_sim", "scara_driver_node"), "--ros-args",
+                                           "-p", f"scenario_file:={scenario}", "-p", f"renderer:={renderer}",
+                                           "-p", "time_mode:=lockstep"], env)
+        rclpy.init()
+        node = rclpy.create_node("lockstep_bench")
+        frames: list[float] = []
+        publisher = node.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
+
+        def answer(image: Image) -> None:
+            frames.append(image.header.stamp.sec + image.header.stamp.nanosec * 1e-9)
+            msg = JointState(name=["shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint"],
+                             velocity=[0.05, -0.05, 0.0, 0.1])
+            msg.header.stamp = image.header.stamp
+            publisher.publish(msg)
+
+        node.create_subscription(Image, "/stereo/left/image_raw", answer, qos_profile_sensor_data)
+        try:
+            deadline = time.monotonic() + 60.0
+            while not frames and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            start_wall, start_sim = time.monotonic(), frames[-1]
+            while time.monotonic() - start_wall < wall_seconds:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            throughput = (frames[-1] - start_sim) / (time.monotonic() - start_wall)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+            driver.stop()
+    return {"lockstep_sim_s_per_wall_s": throughput}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, default=Path("results/simulator.json"))
+    parser.add_argument("--sim-seconds", type=float, default=2.0)
+    parser.add_argument("--lockstep-seconds", type=float, default=8.0)
+    args = parser.parse_args()
+    renderers = ["tiny"] + (["egl"] if egl_available() else [])
+    report: dict[str, dict] = {}
+    print("renderer  size     physics step  render (pair)  real-time factor  lockstep sim s / wall s")
+    for renderer in renderers:
+        for size, camera in SIZES.items():
+            figures = in_process(renderer, camera, args.sim_seconds)
+            figures |= lockstep_throughput(renderer, camera, args.lockstep_seconds)
+            report[f"{renderer}_{size}"] = figures
+            print(f"{renderer:8s}  {size:7s}  {figures['physics_step_us']:9.0f} us  {figures['render_pair_ms']:10.1f} ms"
+                  f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}", flush=True)
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(report, indent=2))
+    print(f"written {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
