@@ -11,6 +11,7 @@ bash "$ROOT/scripts/setup.sh"
 cd "$ROOT"
 eval "$("$VENV/bin/python" -m ibvs_common.ros_env --log-dir "$ROOT/ros2_ws/log/ros_run")"
 "$VENV/bin/python" benchmarks/math_core.py --json results/math_core.json
-"$VENV/bin/python" benchmarks/simulator.py --json results/simulator.json --sim-seconds 1 --lockstep-seconds 4 \
-  2> >(grep -vE "^(ven|Vendor|Version|Renderer|GL_|EGL|Loaded|Destroy|pybullet build)" >&2)
+# (PyBullet's EGL plugin chatters on stdout; its lines are filtered out)
+"$VENV/bin/python" benchmarks/simulator.py --json results/simulator.json --sim-seconds 1 --lockstep-seconds 4 2>&1 \
+  | grep --line-buffered -vE "^(ven =|Vendor =|Version =|Renderer =|GL_|EGL device|Loaded EGL|Destroy EGL|pybullet build)"
 "$VENV/bin/ibvs_launch" --profile sim_static --duration "${IBVS_RUN_SECONDS:-5}" "$@"
