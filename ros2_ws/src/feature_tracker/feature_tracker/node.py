@@ -1,12 +1,150 @@
-"""rclpy entry point of the feature_tracker node (a placeholder until its issue implements it)."""
+"""rclpy face of feature_tracker: rectified pairs in, matched and triangulated features out.
+
+Publishes ``/features/stereo`` (PointCloud2, fields of :mod:`ibvs_common.feature_cloud`, header = the
+left rectified image's), ``/features/debug_image`` (rgb8 overlay) and per-second ``/diagnostics``.
+"""
 from __future__ import annotations
 
+import time
+from collections import Counter
 from typing import Sequence
 
+import cv2
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+
+from feature_tracker.matching import MatchingSettings, match_and_triangulate
+from feature_tracker.preprocessing import preprocess
+from feature_tracker.targets import TARGET_MODELS, BlobTarget, make_target
+from ibvs_common.diagnostics import DiagnosticsPublisher
+from ibvs_common.feature_cloud import to_cloud
+from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
-from ibvs_common.placeholder import PlaceholderNode
+from ibvs_common.parameters import declare
+from ibvs_common.synchronizer import ExactTimeSynchronizer
+from scara_description.camera import PinholeCamera
+
+SIDES = ("left", "right")
+
+
+def to_grey_and_bgr(image: np.ndarray, encoding: str) -> tuple[np.ndarray, np.ndarray]:
+    """Greyscale and BGR views of an image of a supported encoding."""
+    if encoding == "mono8":
+        return image, cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    bgr = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if encoding == "rgb8" else image
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY), bgr
+
+
+class FeatureTrackerNode(Node):
+    """Detects the target in both rectified images, matches and triangulates its features."""
+
+    def __init__(self) -> None:
+        super().__init__("feature_tracker")
+        model = declare(self, "target_model", "aruco", "target model", choices=TARGET_MODELS, read_only=True)
+        parameters = {
+            "aruco": lambda: {"dictionary": declare(self, "aruco_dictionary", "DICT_4X4_50", "ArUco/AprilTag dictionary",
+                                                    read_only=True),
+                              "marker_id": declare(self, "aruco_id", 0, "marker id", minimum=0, maximum=1023,
+                                                   read_only=True)},
+            "round_part": lambda: {"ring_holes": declare(self, "ring_holes", 4, "holes around the centre", minimum=3,
+                                                         maximum=12, read_only=True)},
+            "blob": lambda: {"hsv_low": tuple(declare(self, "blob_hsv_low", [0, 120, 70], "HSV lower bound",
+                                                      read_only=True)),
+                             "hsv_high": tuple(declare(self, "blob_hsv_high", [10, 255, 255], "HSV upper bound",
+                                                       read_only=True))},
+        }[model]()
+        self.target = make_target(model, **parameters)
+        self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
+        self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
+                               minimum=0.0, maximum=5.0)
+        self.matching = MatchingSettings(
+            row_tolerance=declare(self, "row_tolerance", 1.5, "max |v_l - v_r| of a match (px)", minimum=0.1,
+                                  maximum=20.0),
+            min_depth=declare(self, "min_depth", 0.05, "nearest accepted depth (m)", minimum=0.01, maximum=5.0),
+            max_depth=declare(self, "max_depth", 1.0, "farthest accepted depth (m)", minimum=0.02, maximum=20.0))
+        self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image")
+        self._infos: dict[str, CameraInfo] = {}
+        self._stats: Counter = Counter()
+        self._times: list[float] = []
+        self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
+        for side in SIDES:
+            self.create_subscription(Image, f"/stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
+                                     qos_profile_sensor_data)
+            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
+                                     lambda m, s=side: self._infos.__setitem__(s, m), qos_profile_sensor_data)
+        self._cloud_pub = self.create_publisher(PointCloud2, "/features/stereo", 10)
+        self._debug_pub = self.create_publisher(Image, "/features/debug_image", qos_profile_sensor_data)
+        self._diagnostics = DiagnosticsPublisher(self, "features")
+        self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _detect(self, grey: np.ndarray, bgr: np.ndarray) -> np.ndarray:
+        if isinstance(self.target, BlobTarget):
+            return self.target.detect_colour(bgr)
+        return self.target.detect(preprocess(grey, self.denoise, self.sharpen))
+
+    def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
+        started = time.perf_counter()
+        if set(self._infos) != set(SIDES):
+            self._stats["waiting_for_camera_info"] += 1
+            return
+        try:
+            views = [to_grey_and_bgr(from_image_msg(m), m.encoding) for m in (left_msg, right_msg)]
+        except ImageConversionError as exc:
+            self._stats["bad_image"] += 1
+            self.get_logger().warn(f"pair dropped: {exc}", throttle_duration_sec=2.0)
+            return
+        if views[0][0].shape != views[1][0].shape:
+            self._stats["size_mismatch"] += 1
+            return
+        left_info, right_info = self._infos["left"], self._infos["right"]
+        camera = PinholeCamera(left_info.p[0], left_info.p[5], left_info.p[2], left_info.p[6],
+                               left_info.width or views[0][0].shape[1], left_info.height or views[0][0].shape[0])
+        baseline = -right_info.p[3] / right_info.p[0]
+        if baseline <= 0.0:
+            self._stats["no_baseline_in_camera_info"] += 1
+            return
+        left_px, right_px = (self._detect(grey, bgr) for grey, bgr in views)
+        features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
+        self._cloud_pub.publish(to_cloud(features, left_msg.header))
+        self._stats.update(reasons)
+        self._stats["frames"] += 1
+        self._stats["features_matched"] += int(features.valid.sum())
+        self._times.append(time.perf_counter() - started)
+        if self.publish_debug:
+            self._debug_pub.publish(to_image_msg(self._overlay(views[0][1], features, left_px), "rgb8",
+                                                 left_msg.header))
+
+    def _overlay(self, bgr: np.ndarray, features, detected: np.ndarray) -> np.ndarray:
+        canvas = bgr.copy()
+        for i, (u, v) in enumerate(detected):
+            if not np.isfinite([u, v]).all():
+                continue
+            colour = (0, 200, 0) if features.valid[i] else (0, 0, 255)
+            cv2.circle(canvas, (int(round(u)), int(round(v))), 4, colour, 1, cv2.LINE_AA)
+            label = f"{self.target.feature_names[i]}"
+            if features.valid[i]:
+                label += f" z={features.points[i, 2]:.3f}"
+            cv2.putText(canvas, label, (int(u) + 5, int(v) - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.35, colour, 1)
+        return cv2.cvtColor(canvas, cv2.COLOR_BGR2RGB)
+
+    def _report(self) -> None:
+        frames = self._stats["frames"]
+        expected = frames * len(self.target.feature_names)
+        values = dict(self._stats)
+        if self._times:
+            values["processing_ms_median"] = f"{1e3 * float(np.median(self._times)):.2f}"
+            values["processing_ms_max"] = f"{1e3 * max(self._times):.2f}"
+        level = "ok" if frames and self._stats["features_matched"] == expected else "warn"
+        message = (f"{self._stats['features_matched']}/{expected} features matched in {frames} frames" if frames
+                   else "waiting for rectified images")
+        self._diagnostics.publish(level, message, values)
+        self._stats.clear()
+        self._times.clear()
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Run the node until SIGINT/SIGTERM."""
-    return run_node(lambda: PlaceholderNode("feature_tracker", "feature detection, epipolar matching and triangulation"), args)
+    return run_node(FeatureTrackerNode, args)

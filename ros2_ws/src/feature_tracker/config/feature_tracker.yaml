@@ -1,0 +1,14 @@
+feature_tracker:
+  ros__parameters:
+    target_model: aruco          # aruco | round_part | blob
+    aruco_dictionary: DICT_4X4_50
+    aruco_id: 0
+    ring_holes: 4                # round_part
+    blob_hsv_low: [0, 120, 70]   # blob (OpenCV HSV, hue 0-180)
+    blob_hsv_high: [10, 255, 255]
+    wavelet_denoise: false       # the paper's 2D DWT denoising: no accuracy gain measured in the simulator
+    sharpen: 0.0                 # unsharp-mask amount: no accuracy gain measured
+    row_tolerance: 1.5           # px, epipolar constraint of the rectified pair
+    min_depth: 0.05              # m
+    max_depth: 1.0               # m
+    publish_debug_image: true

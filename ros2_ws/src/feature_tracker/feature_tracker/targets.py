@@ -1,0 +1,218 @@
+"""Target models: what the tracker looks for in one image, with features in a fixed, documented order.
+
+Each model has ``feature_names`` (the order of the published features, matching the set-point) and
+``detect(grey) -> (pixels Nx2 with NaN rows for features not seen)``.
+
+- ``aruco``: the four corners of one ArUco/AprilTag marker, in OpenCV's order (top-left, top-right,
+  bottom-right, bottom-left in the marker's own frame), sub-pixel refined;
+- ``round_part``: the paper's assembly part (Fig. 10): centre hole first, then the largest ring hole (it
+  marks the part's orientation), then the other ring holes counter-clockwise as seen in the image;
+  sub-pixel centroids of the holes' darkness;
+- ``blob``: the centroid of the largest blob within an HSV colour range (one feature).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from scara_description.validation import IbvsInputError
+
+
+class TargetConfigError(IbvsInputError):
+    """A target model's parameters are invalid (unknown dictionary, empty colour range, ...)."""
+
+
+EDGE_SAMPLES = 24
+EDGE_STEP = 0.25
+
+
+def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.0) -> np.ndarray:
+    """Corners of a dark quadrilateral as intersections of lines fitted to its four edges.
+
+    OpenCV's corner refinement treats a marker corner like a chessboard saddle and is biased by ~1 px on
+    the marker's L-shaped outer corners; edges measured along their normals (the strongest intensity
+    step, parabola-interpolated, at 24 points per edge, in one ``remap``) and intersected are not.
+    Returns the input corners where an edge cannot be measured.
+    """
+    starts, ends = corners, np.roll(corners, -1, axis=0)
+    directions = (ends - starts) / np.linalg.norm(ends - starts, axis=1, keepdims=True)
+    normals = np.column_stack([-directions[:, 1], directions[:, 0]])
+    fractions = np.linspace(0.15, 0.85, EDGE_SAMPLES)
+    offsets = np.arange(-reach, reach + EDGE_STEP / 2, EDGE_STEP)
+    bases = starts[:, None, :] + fractions[None, :, None] * (ends - starts)[:, None, :]
+    samples = bases[:, :, None, :] + offsets[None, None, :, None] * normals[:, None, None, :]
+    flat = samples.reshape(-1, 2).astype(np.float32)
+    profiles = cv2.remap(grey.astype(np.float32), flat[:, 0].reshape(1, -1), flat[:, 1].reshape(1, -1),
+                         cv2.INTER_LINEAR).reshape(4, EDGE_SAMPLES, offsets.size)
+    gradient = np.abs(np.gradient(profiles, axis=2))
+    peak = np.clip(np.argmax(gradient, axis=2), 1, offsets.size - 2)
+    left, centre, right = (np.take_along_axis(gradient, (peak + k)[..., None], axis=2)[..., 0] for k in (-1, 0, 1))
+    curvature = left - 2.0 * centre + right
+    shift = np.where(curvature != 0.0, 0.5 * (left - right) / np.where(curvature != 0.0, curvature, 1.0), 0.0)
+    usable = (centre >= 8.0) & (np.abs(shift) <= 1.0)
+    positions = bases + ((offsets[peak] + shift * EDGE_STEP)[..., None]) * normals[:, None, :]
+    lines = []
+    for edge in range(4):
+        points = positions[edge][usable[edge]]
+        if len(points) < 8:
+            return corners
+        vx, vy, x0, y0 = cv2.fitLine(points.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+        lines.append((np.array([x0, y0]), np.array([vx, vy])))
+    refined = np.empty_like(corners)
+    for i in range(4):
+        (p1, d1), (p2, d2) = lines[(i - 1) % 4], lines[i]
+        system = np.column_stack([d1, -d2])
+        if abs(np.linalg.det(system)) < 1e-9:
+            return corners
+        refined[i] = p1 + np.linalg.solve(system, p2 - p1)[0] * d1
+    if np.abs(refined - corners).max() > reach:
+        return corners
+    return refined
+
+
+@dataclass
+class ArucoTarget:
+    """Corners of the marker ``marker_id`` of ``dictionary``."""
+
+    dictionary: str = "DICT_4X4_50"
+    marker_id: int = 0
+    feature_names: tuple[str, ...] = ("corner_0", "corner_1", "corner_2", "corner_3")
+
+    def __post_init__(self) -> None:
+        if not hasattr(cv2.aruco, self.dictionary):
+            raise TargetConfigError(f"unknown ArUco/AprilTag dictionary {self.dictionary!r}")
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self._detector = cv2.aruco.ArucoDetector(
+            cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary)), parameters)
+
+    def detect(self, grey: np.ndarray) -> np.ndarray:
+        """4x2 corner pixels (NaN when the marker is not found)."""
+        corners, ids, _ = self._detector.detectMarkers(grey)
+        if ids is not None:
+            for marker_corners, marker_id in zip(corners, ids.ravel()):
+                if marker_id == self.marker_id:
+                    return refine_quad_corners(grey, marker_corners.reshape(4, 2).astype(float))
+        return np.full((4, 2), np.nan)
+
+
+@dataclass
+class RoundPartTarget:
+    """Dark holes in a light round part: a centre hole and ``ring_holes`` holes around it.
+
+    Holes are pixels ``contrast`` grey levels darker than the mean of their ``block_size`` neighbourhood
+    (adaptive threshold: robust to the part's shading and to the table's brightness).
+    """
+
+    ring_holes: int = 4
+    block_size: int = 51
+    contrast: float = 25.0
+    min_hole_area: float = 12.0
+    max_hole_area: float = 5000.0
+    feature_names: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        if self.ring_holes < 3:
+            raise TargetConfigError("round_part needs at least 3 ring holes")
+        if self.block_size < 3 or self.block_size % 2 == 0:
+            raise TargetConfigError(f"round_part block_size must be odd and >= 3, got {self.block_size}")
+        self.feature_names = ("centre",) + tuple(f"hole_{k}" for k in range(self.ring_holes))
+
+    def detect(self, grey: np.ndarray) -> np.ndarray:
+        """(1 + ring_holes)x2 hole centres (all NaN unless the whole pattern is found)."""
+        missing = np.full((1 + self.ring_holes, 2), np.nan)
+        blurred = cv2.GaussianBlur(grey, (3, 3), 0)
+        dark = cv2.adaptiveThreshold(blurred, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
+                                     self.block_size, self.contrast)
+        count, labels, stats, centroids = cv2.connectedComponentsWithStats(dark)
+        height, width = grey.shape[:2]
+        holes = [(i, stats[i, cv2.CC_STAT_AREA]) for i in range(1, count)
+                 if self.min_hole_area <= stats[i, cv2.CC_STAT_AREA] <= self.max_hole_area
+                 and stats[i, cv2.CC_STAT_LEFT] > 0 and stats[i, cv2.CC_STAT_TOP] > 0
+                 and stats[i, cv2.CC_STAT_LEFT] + stats[i, cv2.CC_STAT_WIDTH] < width
+                 and stats[i, cv2.CC_STAT_TOP] + stats[i, cv2.CC_STAT_HEIGHT] < height
+                 and self._round(stats[i])]
+        if len(holes) < 1 + self.ring_holes:
+            return missing
+        centres = np.array([centroids[i] for i, _ in holes])
+        areas = np.array([a for _, a in holes], dtype=float)
+        best = self._best_pattern(centres, areas)
+        if best is None:
+            return missing
+        return np.array([self._centroid(grey, centres[i], areas[i]) for i in best])
+
+    @staticmethod
+    def _round(stat: np.ndarray) -> bool:
+        """A disc fills pi/4 of its bounding box and has one; squares, bars and crescents do not."""
+        w, h = stat[cv2.CC_STAT_WIDTH], stat[cv2.CC_STAT_HEIGHT]
+        return 0.6 <= stat[cv2.CC_STAT_AREA] / float(w * h) <= 0.9 and 0.6 <= w / h <= 1.0 / 0.6
+
+    def _best_pattern(self, centres: np.ndarray, areas: np.ndarray) -> list[int] | None:
+        """Indices (centre, ring in order) of the hole set that forms the part, or None."""
+        for centre in np.argsort(-areas):
+            distances = np.linalg.norm(centres - centres[centre], axis=1)
+            distances[centre] = np.inf
+            ring = list(np.argsort(distances)[:self.ring_holes])
+            radii = distances[ring]
+            if not np.isfinite(radii).all() or radii.max() > 1.25 * radii.min():
+                continue
+            if np.linalg.norm(centres[ring].mean(axis=0) - centres[centre]) > 0.25 * radii.mean():
+                continue
+            start = ring[int(np.argmax(areas[ring]))]
+            angle = lambda i: math.atan2(-(centres[i, 1] - centres[centre, 1]), centres[i, 0] - centres[centre, 0])
+            ordered = sorted(ring, key=lambda i: (angle(i) - angle(start)) % (2 * math.pi))
+            return [centre] + ordered
+        return None
+
+    @staticmethod
+    def _centroid(grey: np.ndarray, seed: np.ndarray, area: float) -> np.ndarray:
+        """Centroid of darkness below the level halfway between the hole and its surround."""
+        radius = int(math.ceil(math.sqrt(area / math.pi) * 1.6)) + 2
+        u0, v0 = int(round(seed[0])), int(round(seed[1]))
+        top, left = max(v0 - radius, 0), max(u0 - radius, 0)
+        window = grey[top:v0 + radius + 1, left:u0 + radius + 1].astype(float)
+        level = 0.5 * (window.min() + np.percentile(window, 90))
+        darkness = np.clip(level - window, 0.0, None)
+        if darkness.sum() <= 0.0:
+            return seed.astype(float)
+        vs, us = np.mgrid[top:top + window.shape[0], left:left + window.shape[1]]
+        return np.array([(darkness * us).sum() / darkness.sum(), (darkness * vs).sum() / darkness.sum()])
+
+
+@dataclass
+class BlobTarget:
+    """The largest blob inside an HSV range (OpenCV hue 0-180)."""
+
+    hsv_low: tuple[int, int, int] = (0, 120, 70)
+    hsv_high: tuple[int, int, int] = (10, 255, 255)
+    min_area: float = 20.0
+    feature_names: tuple[str, ...] = ("centroid",)
+
+    def __post_init__(self) -> None:
+        if any(lo > hi for lo, hi in zip(self.hsv_low, self.hsv_high)):
+            raise TargetConfigError(f"empty HSV range {self.hsv_low}..{self.hsv_high}")
+
+    def detect_colour(self, bgr: np.ndarray) -> np.ndarray:
+        """1x2 centroid (NaN when no blob is large enough)."""
+        mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), np.array(self.hsv_low), np.array(self.hsv_high))
+        count, _, stats, centroids = cv2.connectedComponentsWithStats(mask)
+        if count < 2:
+            return np.full((1, 2), np.nan)
+        largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        if stats[largest, cv2.CC_STAT_AREA] < self.min_area:
+            return np.full((1, 2), np.nan)
+        return centroids[largest].reshape(1, 2)
+
+
+TARGET_MODELS = ("aruco", "round_part", "blob")
+
+
+def make_target(model: str, **parameters) -> ArucoTarget | RoundPartTarget | BlobTarget:
+    """The target model by name with its parameters."""
+    classes = {"aruco": ArucoTarget, "round_part": RoundPartTarget, "blob": BlobTarget}
+    if model not in classes:
+        raise TargetConfigError(f"unknown target model {model!r}; one of {TARGET_MODELS}")
+    return classes[model](**parameters)

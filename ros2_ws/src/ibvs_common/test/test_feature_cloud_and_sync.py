@@ -1,0 +1,49 @@
+"""Feature clouds round-trip with their named fields; the synchronizer pairs identical stamps only."""
+import numpy as np
+import pytest
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+
+from ibvs_common.feature_cloud import FeatureCloudError, StereoFeatures, from_cloud, to_cloud
+from ibvs_common.synchronizer import ExactTimeSynchronizer
+
+
+def test_feature_cloud_round_trip_keeps_missing_features():
+    features = StereoFeatures.empty(4)
+    features.valid[[0, 2]] = True
+    features.left[[0, 2]] = [[10.5, 20.25], [30.0, 40.0]]
+    features.right[[0, 2]] = [[5.5, 20.25], [25.0, 40.0]]
+    features.points[[0, 2]] = [[0.01, 0.02, 0.3], [0.03, 0.04, 0.25]]
+    msg = to_cloud(features, Header(frame_id="left_camera_optical_frame"))
+    assert [f.name for f in msg.fields] == ["id", "valid", "u_l", "v_l", "u_r", "v_r", "x", "y", "z", "quality"]
+    assert msg.width == 4 and not msg.is_dense
+    back = from_cloud(msg)
+    np.testing.assert_array_equal(back.valid, [True, False, True, False])
+    np.testing.assert_allclose(back.left[0], [10.5, 20.25])
+    np.testing.assert_allclose(back.points[2], [0.03, 0.04, 0.25], rtol=1e-6)
+    assert np.isnan(back.points[1]).all()
+
+
+def test_a_foreign_cloud_is_refused():
+    msg = to_cloud(StereoFeatures.empty(2), Header())
+    msg.fields = msg.fields[:3]
+    with pytest.raises(FeatureCloudError):
+        from_cloud(msg)
+
+
+def image(sec, nanosec=0):
+    msg = Image()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    return msg
+
+
+def test_synchronizer_pairs_by_identical_stamps_and_drops_incomplete_sets():
+    pairs = []
+    sync = ExactTimeSynchronizer(["left", "right"], lambda l, r: pairs.append((l, r)), queue_size=3)
+    sync.add("left", image(1))
+    sync.add("left", image(2))
+    sync.add("right", image(2, 5))
+    assert pairs == []
+    sync.add("right", image(2))
+    assert len(pairs) == 1 and pairs[0][0].header.stamp.sec == 2
+    assert sync.dropped == 1

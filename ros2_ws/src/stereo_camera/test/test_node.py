@@ -1,0 +1,65 @@
+"""stereo_camera as a ROS process: files source with a real calibration, bad calibration, missing camera."""
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image
+
+from ibvs_common.image_conversion import from_image_msg
+from ibvs_common.testing import node_process, wait_until
+from stereo_camera.calibrate import main as calibrate_main
+
+SAMPLES = Path(__file__).with_name("data") / "opencv_stereo_pairs"
+
+
+def test_files_source_publishes_rectified_pairs_with_one_stamp(ros_env, probe, tmp_path):
+    assert calibrate_main(["--images", str(SAMPLES), "--square", "0.025", "--out", str(tmp_path)]) == 0
+    received = {"left": [], "right": [], "info_right": []}
+    for side in ("left", "right"):
+        probe.create_subscription(Image, f"/stereo/{side}/image_rect", received[side].append, qos_profile_sensor_data)
+    probe.create_subscription(CameraInfo, "/stereo/right/camera_info_rect", received["info_right"].append,
+                              qos_profile_sensor_data)
+    params = ["-p", "source:=files", "-p", f"files_path:={SAMPLES}", "-p", "rate:=10.0",
+              "-p", f"left_calibration:={tmp_path / 'left.yaml'}", "-p", f"right_calibration:={tmp_path / 'right.yaml'}",
+              "-p", f"extrinsics:={tmp_path / 'extrinsics.yaml'}"]
+    with node_process("stereo_camera", "stereo_camera_node", ros_env, params) as process:
+        assert wait_until(probe, lambda: len(received["left"]) >= 3 and len(received["right"]) >= 3
+                          and received["info_right"], 30.0), process.lines
+    left_stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in received["left"]}
+    right_stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in received["right"]}
+    assert len(left_stamps & right_stamps) >= 2
+    image = from_image_msg(received["left"][-1])
+    assert image.shape == (480, 640) and received["left"][-1].encoding == "mono8"
+    info = received["info_right"][-1]
+    assert info.p[3] < 0
+    assert abs(-info.p[3] / info.p[0] - 3.34 * 0.025) < 0.003
+    assert list(info.d) == [0.0] * 5
+
+
+def test_bad_calibration_stops_start_up_naming_the_field(ros_env, tmp_path):
+    bad = tmp_path / "left.yaml"
+    bad.write_text("image_width: 640\nimage_height: 480\n")
+    params = ["-p", "source:=files", "-p", f"files_path:={SAMPLES}", "-p", f"left_calibration:={bad}",
+              "-p", f"right_calibration:={bad}", "-p", f"extrinsics:={bad}"]
+    with node_process("stereo_camera", "stereo_camera_node", ros_env, params) as process:
+        assert process.wait(30.0) == 2
+    output = "\n".join(process.lines)
+    assert str(bad) in output and "camera_matrix" in output
+
+
+def test_missing_usb_camera_is_reported_and_retried_without_crashing(ros_env, probe, tmp_path):
+    assert calibrate_main(["--images", str(SAMPLES), "--square", "0.025", "--out", str(tmp_path)]) == 0
+    diagnostics = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
+    params = ["-p", "source:=usb", "-p", "usb_left_device:=/dev/video_absent_0", "-p",
+              "usb_right_device:=/dev/video_absent_1", "-p", "rate:=5.0",
+              "-p", f"left_calibration:={tmp_path / 'left.yaml'}", "-p", f"right_calibration:={tmp_path / 'right.yaml'}",
+              "-p", f"extrinsics:={tmp_path / 'extrinsics.yaml'}"]
+    with node_process("stereo_camera", "stereo_camera_node", ros_env, params) as process:
+        def reported():
+            return any(s.level == s.ERROR and "does not open" in s.message and
+                       int({kv.key: kv.value for kv in s.values}["camera_errors"]) >= 2
+                       for d in diagnostics for s in d.status if s.name.startswith("stereo_camera"))
+        assert wait_until(probe, reported, 30.0), process.lines
+        assert process.poll() is None
+    assert process.poll() == 0
