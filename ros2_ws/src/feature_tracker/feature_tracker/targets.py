@@ -161,10 +161,11 @@ class RoundPartTarget:
                 continue
             if np.linalg.norm(centres[ring].mean(axis=0) - centres[centre]) > 0.25 * radii.mean():
                 continue
-            start = ring[int(np.argmax(areas[ring]))]
-            angle = lambda i: math.atan2(-(centres[i, 1] - centres[centre, 1]), centres[i, 0] - centres[centre, 0])
-            ordered = sorted(ring, key=lambda i: (angle(i) - angle(start)) % (2 * math.pi))
-            return [centre] + ordered
+            offsets = centres[ring] - centres[centre]
+            angles = np.arctan2(-offsets[:, 1], offsets[:, 0])
+            start = int(np.argmax(areas[ring]))
+            order = np.argsort((angles - angles[start]) % (2 * math.pi))
+            return [int(centre)] + [int(ring[k]) for k in order]
         return None
 
     @staticmethod

@@ -1,5 +1,4 @@
 """Target models on rendered simulator images, against the simulator's ground truth."""
-import dataclasses
 
 import cv2
 import numpy as np

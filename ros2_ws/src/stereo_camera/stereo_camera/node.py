@@ -8,7 +8,6 @@ rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
