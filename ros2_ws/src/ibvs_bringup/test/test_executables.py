@@ -42,10 +42,17 @@ def test_colcon_installed_executable_takes_ros_args(ros_env, probe, package, exe
     assert process.returncode == 0, output
 
 
-def test_stereo_calibrate_placeholder_says_it_is_not_implemented(ros_env):
+def test_installed_stereo_calibrate_calibrates_the_sample_pairs(ros_env, tmp_path):
     installed = WORKSPACE / "install" / "stereo_camera" / "lib" / "stereo_camera" / "stereo_calibrate"
-    result = subprocess.run([str(installed)], env=ros_env, capture_output=True, text=True, timeout=30)
-    assert result.returncode == 2 and "not implemented" in result.stderr
+    samples = WORKSPACE / "src" / "stereo_camera" / "test" / "data" / "opencv_stereo_pairs"
+    result = subprocess.run([str(installed), "--images", str(samples), "--out", str(tmp_path)], env=ros_env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert {p.name for p in tmp_path.iterdir()} == {"left.yaml", "right.yaml", "extrinsics.yaml",
+                                                     "calibration_report.yaml"}
+    missing = subprocess.run([str(installed), "--images", str(tmp_path / "none"), "--out", str(tmp_path / "x")],
+                             env=ros_env, capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 1 and "not a folder" in missing.stderr
 
 
 def test_launcher_starts_every_node_and_stops_cleanly(ros_env, tmp_path):
