@@ -21,7 +21,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'ibvs_launch = ibvs_bringup.launcher:main'
+            'ibvs_launch = ibvs_bringup.launcher:main',
+            'sim_setpoint = ibvs_bringup.sim_setpoint:main',
+            'ibvs_pick_place = ibvs_bringup.pick_and_place:main'
         ],
     },
 )

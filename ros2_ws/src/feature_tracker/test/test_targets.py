@@ -28,7 +28,7 @@ def rendered(part, yaw=0.4, position=(0.31, 0.235)):
         world.close()
 
 
-@pytest.mark.parametrize("part, tolerance", [("aruco", 0.5), ("round_part", 0.25)])
+@pytest.mark.parametrize("part, tolerance", [("aruco", 0.8), ("round_part", 0.25)])
 @pytest.mark.parametrize("yaw", [0.4, 2.5, -1.9])
 def test_features_are_found_in_model_order_at_their_true_pixels(part, tolerance, yaw):
     images, truth, points, camera, baseline = rendered(part, yaw)

@@ -17,7 +17,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Sequence, TextIO
 
 import yaml
 
@@ -35,14 +35,16 @@ class NodeSpec:
     executable: str
     parameters: tuple[str, ...] = ()
     stop_rank: int = 2
+    arguments: tuple[str, ...] = ()
 
     def command(self, use_sim_time: bool) -> list[str]:
-        """Command line with ``--ros-args`` (node name, use_sim_time, parameter files)."""
-        command = [find_executable(self.package, self.executable), "--ros-args", "-r", f"__node:={self.name}",
-                   "-p", f"use_sim_time:={'true' if use_sim_time else 'false'}"]
+        """Command line with ``--ros-args``: node name, parameter files, then ``use_sim_time`` and the extra
+        arguments (rcl gives a ``-p`` given before a parameter file a lower precedence than the file's node
+        entries, so every ``-p`` comes after the files)."""
+        command = [find_executable(self.package, self.executable), "--ros-args", "-r", f"__node:={self.name}"]
         for reference in self.parameters:
             command += ["--params-file", str(resolve_package_file(reference))]
-        return command
+        return command + ["-p", f"use_sim_time:={'true' if use_sim_time else 'false'}", *self.arguments]
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,8 @@ def load_profile(name_or_path: str) -> Profile:
     try:
         data = yaml.safe_load(path.read_text())
         nodes = tuple(NodeSpec(name=n["name"], package=n["package"], executable=n["executable"],
-                               parameters=tuple(n.get("parameters", ())), stop_rank=int(n.get("stop_rank", 2)))
+                               parameters=tuple(n.get("parameters", ())), stop_rank=int(n.get("stop_rank", 2)),
+                               arguments=tuple(str(a) for a in n.get("arguments", ())))
                       for n in data["nodes"])
         return Profile(name=path.stem, description=str(data.get("description", "")),
                        use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes)
@@ -100,6 +103,47 @@ def wait_for_graph(node_names: Sequence[str], timeout: float) -> set[str]:
         rclpy.try_shutdown()
 
 
+class Pipeline:
+    """The processes of a profile: started together, watched, stopped in rank order."""
+
+    def __init__(self, profile: Profile, env: dict[str, str], output: TextIO | None = sys.stdout) -> None:
+        self.profile, self.env, self.output = profile, env, output
+        self.processes: list[tuple[NodeSpec, ManagedProcess]] = []
+
+    def __enter__(self) -> "Pipeline":
+        try:
+            for spec in self.profile.nodes:
+                self.processes.append((spec, ManagedProcess(spec.name, spec.command(self.profile.use_sim_time),
+                                                            self.env, output=self.output)))
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.stop()
+
+    @property
+    def node_names(self) -> list[str]:
+        """Fully qualified names of the profile's nodes."""
+        return [f"/{spec.name}" for spec in self.profile.nodes]
+
+    def dead(self) -> list[tuple[str, int]]:
+        """Nodes that have exited, with their exit codes."""
+        return [(spec.name, proc.poll()) for spec, proc in self.processes if proc.poll() is not None]
+
+    def stop(self) -> list[tuple[str, int]]:
+        """Stop every node (controller first, then driver, then the rest); returns the unclean exits."""
+        unclean = []
+        for spec, proc in sorted(self.processes, key=lambda item: item[0].stop_rank):
+            was_running = proc.poll() is None
+            code = proc.stop()
+            if was_running and code != 0:
+                unclean.append((spec.name, code))
+        self.processes = []
+        return unclean
+
+
 def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict[str, str]) -> int:
     """Start the profile's nodes, supervise them, stop them; returns the exit code."""
     stop = threading.Event()
@@ -107,32 +151,24 @@ def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict
         signal.signal(signum, lambda *_: stop.set())
     print(f"ibvs_launch: profile {profile.name} ({profile.description}), ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
           f"logs in {env['ROS_LOG_DIR']}", flush=True)
-    processes: list[tuple[NodeSpec, ManagedProcess]] = []
     exit_code = 0
-    try:
-        for spec in profile.nodes:
-            processes.append((spec, ManagedProcess(spec.name, spec.command(profile.use_sim_time), env,
-                                                   output=sys.stdout)))
+    pipeline = Pipeline(profile, env)
+    with pipeline:
         missing = wait_for_graph([spec.name for spec in profile.nodes], wait_timeout)
         if missing:
             print(f"ibvs_launch: nodes not in the graph after {wait_timeout:.0f} s: {sorted(missing)}", flush=True)
             exit_code = 1
         else:
-            print(f"ibvs_launch: all {len(processes)} nodes are up", flush=True)
+            print(f"ibvs_launch: all {len(profile.nodes)} nodes are up", flush=True)
         deadline = None if duration is None else time.monotonic() + duration
         while not exit_code and not stop.is_set() and (deadline is None or time.monotonic() < deadline):
-            dead = [(spec.name, proc.poll()) for spec, proc in processes if proc.poll() is not None]
-            if dead:
-                print(f"ibvs_launch: node(s) died: {dead}", flush=True)
+            if pipeline.dead():
+                print(f"ibvs_launch: node(s) died: {pipeline.dead()}", flush=True)
                 exit_code = 1
             stop.wait(0.1)
-    finally:
-        for spec, proc in sorted(processes, key=lambda item: item[0].stop_rank):
-            was_running = proc.poll() is None
-            code = proc.stop()
-            if was_running and code != 0:
-                print(f"ibvs_launch: {spec.name} exited with {code} on stop", flush=True)
-                exit_code = 1
+        for name, code in pipeline.stop():
+            print(f"ibvs_launch: {name} exited with {code} on stop", flush=True)
+            exit_code = 1
     print(f"ibvs_launch: stopped ({'ok' if exit_code == 0 else 'FAILED'})", flush=True)
     return exit_code
 

@@ -1,12 +1,266 @@
-"""rclpy entry point of the ibvs_controller node (a placeholder until its issue implements it)."""
+"""rclpy face of the IBVS controller: matched features in, stamped joint velocity commands out.
+
+Answers every ``/features/stereo`` message while enabled, with a command stamped with that message's
+(= the image's) stamp: the servo law while SERVOING, joint-space moves in GRASP / PLACE, zero otherwise.
+Reports each step on ``/ibvs/step`` (DiagnosticArray: error norm, condition number, command, limit),
+the state on ``/ibvs/status`` (std_msgs/String) and a summary on ``/diagnostics``.
+"""
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
+from std_msgs.msg import String
+from std_srvs.srv import SetBool, Trigger
+
+from ibvs_common.diagnostics import DiagnosticsPublisher
+from ibvs_common.feature_cloud import FeatureCloudError, from_cloud
 from ibvs_common.node_runner import run_node
-from ibvs_common.placeholder import PlaceholderNode
+from ibvs_common.parameters import declare
+from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, servo_step
+from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
+from ibvs_controller.task import Task, TaskSettings
+from scara_description.camera import PinholeCamera
+from scara_description.kinematics import ScaraKinematics
+from scara_description.stereo_rig import StereoRig, default_mount
+from scara_description.transforms import homogeneous
+from scara_description.validation import IbvsInputError
+
+SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",
+                    "gain_at_zero", "gain_at_infinity", "gain_slope", "damping")
+
+
+def rectified_calibration_id(left: CameraInfo, right: CameraInfo) -> str:
+    """Fingerprint of the rectified pair a set-point belongs to."""
+    return hashlib.sha256(np.round(np.array(list(left.p) + list(right.p) + list(left.r)), 6).tobytes()).hexdigest()[:12]
+
+
+class IbvsControllerNode(Node):
+    """Stereo / monocular IBVS of the SCARA with set-point teaching and the pick-and-place task."""
+
+    def __init__(self) -> None:
+        super().__init__("ibvs_controller")
+        self.kinematics = ScaraKinematics()
+        declare(self, "mode", "stereo", "stereo or mono IBVS", choices=MODES)
+        declare(self, "mono_depth", "desired", "depth of the mono law", choices=MONO_DEPTHS)
+        declare(self, "constant_depth", 0.25, "depth of mono_depth constant (m)", minimum=0.02, maximum=5.0)
+        declare(self, "interaction_at", "current", "features the interaction matrix is evaluated at",
+                choices=INTERACTION_AT)
+        declare(self, "gain", 0.8, "constant gain lambda (1/s)", minimum=0.01, maximum=10.0)
+        declare(self, "adaptive_gain", False, "lambda(|e|) = a exp(-b |e|) + c instead of the constant gain")
+        declare(self, "gain_at_zero", 1.2, "adaptive gain at zero error (a + c)", minimum=0.01, maximum=10.0)
+        declare(self, "gain_at_infinity", 0.4, "adaptive gain far from the goal (c)", minimum=0.01, maximum=10.0)
+        declare(self, "gain_slope", 0.02, "adaptive gain decay b (1/px)", minimum=0.0, maximum=1.0)
+        declare(self, "damping", 0.0, "damping of the pseudo-inverse", minimum=0.0, maximum=1000.0)
+        self.servo = self._servo_settings()
+        self.setpoint_path = declare(self, "setpoint_file", "", "set-point YAML loaded at start-up and taught to")
+        self.task = Task(TaskSettings(
+            converge_px=declare(self, "converge_px", 1.0, "largest point error of convergence (px)", minimum=0.05,
+                                maximum=50.0),
+            converge_hold_s=declare(self, "converge_hold_s", 0.3, "time below converge_px (s)", minimum=0.0,
+                                    maximum=10.0),
+            auto_grasp=declare(self, "auto_grasp", False, "after convergence: descend, grasp, place"),
+            grasp_descent=declare(self, "grasp_descent", 0.0, "quill travel from the servo pose to the part (m)",
+                                  minimum=0.0, maximum=0.15),
+            place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture"))))
+        offset = declare(self, "rig_offset", list(default_mount()[:3, 3]), "rig centre in the flange frame (m)",
+                         read_only=True)
+        self.rig = StereoRig(baseline=declare(self, "rig_baseline", 0.06, "nominal baseline (m)", minimum=0.01,
+                                              maximum=1.0, read_only=True),
+                             verge_angle=declare(self, "rig_verge_angle", 0.0, "toe-in angle (rad)", minimum=0.0,
+                                                 maximum=1.0, read_only=True),
+                             flange_to_rig=homogeneous(np.eye(3), np.array(offset, dtype=float)))
+        self.target_model = declare(self, "target_model", "aruco", "the tracker's target model (set-points record it)",
+                                    read_only=True)
+        self.setpoint: SetPoint | None = None
+        if self.setpoint_path and Path(self.setpoint_path).is_file():
+            self.setpoint = load_setpoint(self.setpoint_path)
+            if self.setpoint.target_model and self.setpoint.target_model != self.target_model:
+                raise SetPointError(f"{self.setpoint_path}: set-point of target model {self.setpoint.target_model!r}, "
+                                    f"the controller expects {self.target_model!r}")
+        if declare(self, "enabled", False, "servo from start-up"):
+            self.task.enable(self.setpoint is not None)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.q: np.ndarray | None = None
+        self.infos: dict[str, CameraInfo] = {}
+        self.last_features = None
+        self.last_stamp: float | None = None
+        self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
+        self.last_step: dict[str, str] = {}
+        self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+        self.create_subscription(JointState, "/joint_states", self._on_joints, 10)
+        for side in ("left", "right"):
+            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
+                                     lambda m, s=side: self.infos.__setitem__(s, m), qos_profile_sensor_data)
+        self._command_pub = self.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
+        self._status_pub = self.create_publisher(String, "/ibvs/status", 10)
+        self._step_pub = self.create_publisher(DiagnosticArray, "/ibvs/step", 10)
+        self._gripper = self.create_client(SetBool, "/scara/gripper")
+        self._pending_suction = None
+        self.create_service(SetBool, "/ibvs/enable", self._on_enable)
+        self.create_service(Trigger, "/ibvs/teach_setpoint", self._on_teach)
+        self._diagnostics = DiagnosticsPublisher(self, "servo")
+        self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _servo_settings(self) -> ServoSettings:
+        return ServoSettings(**{name: self.get_parameter(name).value for name in SERVO_PARAMETERS})
+
+    def _on_parameters(self, parameters) -> SetParametersResult:
+        changed = {p.name: p.value for p in parameters if p.name in SERVO_PARAMETERS}
+        if not changed:
+            return SetParametersResult(successful=True)
+        values = {name: self.get_parameter(name).value for name in SERVO_PARAMETERS} | changed
+        try:
+            self.servo = ServoSettings(**values)
+        except IbvsInputError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
+            self.q = np.array([msg.position[i] for i in order])
+        except (ValueError, IndexError):
+            self.counters["faults"] += 1
+            self.counters["last_fault"] = f"joint_states without the joints {self.kinematics.joint_names}"
+
+    def _flange_to_camera(self) -> np.ndarray:
+        rotation = np.array(self.infos["left"].r).reshape(3, 3)
+        return self.rig.flange_to_left @ homogeneous(rotation.T, np.zeros(3))
+
+    def _rectified_camera(self) -> tuple[PinholeCamera, float]:
+        left, right = self.infos["left"], self.infos["right"]
+        return (PinholeCamera(left.p[0], left.p[5], left.p[2], left.p[6], left.width, left.height),
+                -right.p[3] / right.p[0])
+
+    def _on_features(self, msg: PointCloud2) -> None:
+        stamp = msg.header.stamp
+        now = stamp.sec + stamp.nanosec * 1e-9
+        period = 1.0 / 30.0 if self.last_stamp is None or now <= self.last_stamp else now - self.last_stamp
+        self.last_stamp = now
+        velocity = np.zeros(4)
+        try:
+            features = from_cloud(msg)
+            self.last_features = features
+            velocity = self._decide(features, now, min(period, 0.2))
+        except (FeatureCloudError, IbvsInputError) as exc:
+            self.counters["faults"] += 1
+            self.counters["last_fault"] = str(exc)
+            if self.task.state != "IDLE":
+                self.task.set_state("FAULT", "bad input")
+            self.get_logger().warn(f"zero command: {exc}", throttle_duration_sec=2.0)
+        self._publish_command(velocity, stamp)
+        self._status_pub.publish(String(data=self.task.state + (f":{self.task.phase}" if self.task.phase else "")))
+
+    def _decide(self, features, now: float, period: float) -> np.ndarray:
+        task = self.task
+        if task.state in ("IDLE", "FAULT") or self.q is None or set(self.infos) != {"left", "right"}:
+            return np.zeros(4)
+        if task.state in ("SERVOING", "LOST", "CONVERGED"):
+            if self.setpoint is None:
+                raise IbvsInputError("no set-point: teach one (/ibvs/teach_setpoint) or give setpoint_file")
+            if not features.valid.all():
+                if task.state != "LOST":
+                    self.counters["lost"] += 1
+                task.set_state("LOST")
+                return np.zeros(4)
+            if task.state == "LOST":
+                task.set_state("SERVOING")
+            if task.state == "CONVERGED" and task.settings.auto_grasp:
+                task.begin_grasp(self.q)
+                return np.zeros(4)
+            camera, baseline = self._rectified_camera()
+            step = servo_step(features, self.setpoint, self.q, self.servo, self.kinematics, camera, baseline,
+                              self._flange_to_camera(), period)
+            self.counters["steps"] += 1
+            task.on_servo_error(step.max_point_error_px, now)
+            self._report_step(step)
+            return step.command.velocity
+        return self._task_motion()
+
+    def _task_motion(self) -> np.ndarray:
+        task = self.task
+        if task.suction_request is not None:
+            if self._pending_suction is None and self._gripper.service_is_ready():
+                self._pending_suction = self._gripper.call_async(SetBool.Request(data=task.suction_request))
+            elif self._pending_suction is not None and self._pending_suction.done():
+                result = self._pending_suction.result()
+                self._pending_suction = None
+                requested = task.suction_request
+                task.on_suction(bool(result.success) if requested else True, self.q)
+            return np.zeros(4)
+        if task.target is None:
+            return np.zeros(4)
+        velocity, reached = task.joint_move(self.q, self.kinematics.velocity_limits)
+        if reached:
+            task.advance(self.q)
+            return np.zeros(4)
+        return velocity
+
+    def _report_step(self, step) -> None:
+        command = step.command
+        self.last_step = {"error_norm_px": f"{command.error_norm:.3f}", "max_point_error_px":
+                          f"{step.max_point_error_px:.3f}", "condition_number": f"{command.condition_number:.2f}",
+                          "gain": f"{step.gain:.3f}", "qdot": " ".join(f"{v:.5f}" for v in command.velocity),
+                          "limited_by": command.limited_by, "velocity_scale": f"{command.velocity_scale:.3f}",
+                          "position_limited": ",".join(command.position_limited)}
+        status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state,
+                                  values=[KeyValue(key=k, value=v) for k, v in self.last_step.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp.sec, array.header.stamp.nanosec = 0, 0
+        self._step_pub.publish(array)
+
+    def _publish_command(self, velocity: np.ndarray, stamp) -> None:
+        msg = JointState(name=list(self.kinematics.joint_names), velocity=[float(v) for v in velocity])
+        msg.header.stamp = stamp
+        self._command_pub.publish(msg)
+
+    def _on_enable(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        if request.data and self.setpoint is None:
+            response.success, response.message = False, "no set-point: teach one or give setpoint_file"
+            return response
+        self.task.enable(request.data)
+        response.success, response.message = True, self.task.state
+        return response
+
+    def _on_teach(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        features = self.last_features
+        if features is None or not features.valid.all() or set(self.infos) != {"left", "right"}:
+            response.success, response.message = False, "the target is not fully seen in both images"
+            return response
+        self.setpoint = SetPoint(left=features.left.copy(), right=features.right.copy(), points=features.points.copy(),
+                                 target_model=self.target_model,
+                                 calibration_id=rectified_calibration_id(self.infos["left"], self.infos["right"]))
+        message = "set-point taught"
+        if self.setpoint_path:
+            try:
+                save_setpoint(self.setpoint, self.setpoint_path)
+                message += f" and saved to {self.setpoint_path}"
+            except OSError as exc:
+                message += f" (not saved: {exc})"
+        response.success, response.message = True, message
+        return response
+
+    def _report(self) -> None:
+        level = "error" if self.task.state == "FAULT" else "warn" if self.task.state == "LOST" else "ok"
+        self._diagnostics.publish(level, self.task.state, {**self.counters, **self.last_step,
+                                                           "phase": self.task.phase,
+                                                           "setpoint": self.setpoint_path or "(taught, unsaved)"
+                                                           if self.setpoint else "none"})
+
+    def on_shutdown(self) -> None:
+        """The last word to the driver: a zero command."""
+        self._publish_command(np.zeros(4), self.get_clock().now().to_msg())
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Run the node until SIGINT/SIGTERM."""
-    return run_node(lambda: PlaceholderNode("ibvs_controller", "the stereo IBVS control loop"), args)
+    return run_node(IbvsControllerNode, args)

@@ -11,7 +11,7 @@ import numpy as np
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 
-SHOULDER_HEIGHT = 0.20
+SHOULDER_HEIGHT = 0.36  # arms above the highest flange position (0.30 m), as on a real SCARA
 TOOL_LENGTH = 0.15
 TOOL_RADIUS = 0.008
 

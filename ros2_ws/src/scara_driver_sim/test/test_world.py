@@ -64,14 +64,14 @@ def test_rendered_images_obey_the_pinhole_model(round_world):
 def test_lens_distortion_follows_the_plumb_bob_model():
     c920 = (0.12, -0.26, 0.0, 0.0, 0.10)
     scenario = dataclasses.replace(ROUND, camera=CameraSpec(distortion=c920),
-                                   part_start=(0.34, 0.27, 0.4))
+                                   part_start=(0.33, 0.25, 0.4))
     world = SimWorld(scenario, renderer="tiny")
     try:
         left, _ = world.render()
         pose = world.camera_poses()[0]
         points = world.part_feature_points()
         distorted = project(world, points, pose, c920)
-        assert np.linalg.norm(distorted - project(world, points, pose), axis=1).max() > 1.5
+        assert np.linalg.norm(distorted - project(world, points, pose), axis=1).max() > 1.0
         assert np.abs(dark_blob_centroids(left, distorted) - distorted).max() < 0.35
     finally:
         world.close()

@@ -10,14 +10,13 @@ Files are written atomically (temporary file, then rename): a crash never leaves
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from ibvs_common.files import write_atomically
 from scara_description.validation import IbvsInputError
 
 
@@ -119,22 +118,6 @@ def _yaml_matrix(matrix: np.ndarray) -> dict:
     matrix = np.atleast_2d(matrix)
     return {"rows": int(matrix.shape[0]), "cols": int(matrix.shape[1]),
             "data": [float(v) for v in matrix.reshape(-1)]}
-
-
-def write_atomically(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def save_camera_info_yaml(calibration: CameraCalibration, path: str | Path) -> None:

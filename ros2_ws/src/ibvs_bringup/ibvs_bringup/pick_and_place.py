@@ -1,0 +1,246 @@
+"""``ibvs_pick_place``: the simulated stereo-IBVS pick and place through the real node graph, with its report.
+
+Generates the scenario's set-point (``sim_setpoint``), starts driver, stereo_camera, feature_tracker,
+target_predictor and ibvs_controller as separate processes (the launcher's :class:`Pipeline`), enables
+the servo and watches the task: SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE:done. Success: the part
+ends in the fixture within ``--tolerance-mm`` and ``--tolerance-deg`` (ground truth ``/sim/target_pose``)
+and no joint ever left its limits. Also measured: convergence time (sim s, from enable to CONVERGED),
+final feature error, and the image -> command latency across processes (wall time between the raw image
+and the command stamped with it, both received here). Exit code 0 on success.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile
+from ibvs_bringup.sim_setpoint import scenario_setpoint
+from ibvs_common.files import write_atomically
+from ibvs_common.paths import package_share
+from ibvs_common.ros_env import ros_environment
+from ibvs_controller.setpoint import save_setpoint
+from scara_description.kinematics import ScaraKinematics
+from scara_driver_sim.scenario import load_scenario
+
+SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
+
+
+def stamp_key(stamp) -> tuple[int, int]:
+    """Hashable stamp."""
+    return stamp.sec, stamp.nanosec
+
+
+def build_profile(args: argparse.Namespace, scenario: Path, controller_params: Path) -> Profile:
+    """The five nodes with this run's parameters."""
+    driver = ["-p", f"scenario_file:={scenario}", "-p", f"time_mode:={args.time_mode}", "-p",
+              f"renderer:={args.renderer}"]
+    controller = ["-p", f"mode:={args.mode}", "-p", "auto_grasp:=true", "-p", "enabled:=false"]
+    target = load_scenario(scenario).part
+    return Profile(name="pick_and_place", description=f"{args.mode} IBVS pick and place, {args.time_mode}",
+                   use_sim_time=True, nodes=(
+        NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
+                 tuple(controller)),
+        NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
+                 ("scara_driver_sim:config/scara_driver.yaml",), 1, tuple(driver)),
+        NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",)),
+        NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
+                 ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}")),
+        NodeSpec("target_predictor", "target_predictor", "target_predictor_node")))
+
+
+class Monitor:
+    """What the runner observes of the running pipeline."""
+
+    def __init__(self, node) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import Image, JointState, PointCloud2
+        from std_msgs.msg import String
+
+        self.node = node
+        self.status: list[tuple[float, str]] = []
+        self.sim_time = 0.0
+        self.positions: list[np.ndarray] = []
+        self.target_pose = None
+        self.last_step: dict[str, str] = {}
+        self.image_wall: dict[tuple[int, int], float] = {}
+        self.latencies: list[float] = []
+        self.features = 0
+        node.create_subscription(String, "/ibvs/status", self._on_status, 50)
+        node.create_subscription(JointState, "/joint_states", self._on_joints, 50)
+        node.create_subscription(PoseStamped, "/sim/target_pose", lambda m: setattr(self, "target_pose", m), 10)
+        node.create_subscription(DiagnosticArray, "/ibvs/step", self._on_step, 10)
+        node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
+        node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, 50)
+        node.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+
+    def _on_status(self, msg) -> None:
+        if not self.status or self.status[-1][1] != msg.data:
+            self.status.append((self.sim_time, msg.data))
+
+    def _on_joints(self, msg) -> None:
+        self.sim_time = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.positions.append(np.array(msg.position))
+
+    def _on_step(self, msg) -> None:
+        self.last_step = {kv.key: kv.value for kv in msg.status[0].values}
+
+    def _on_image(self, msg) -> None:
+        self.image_wall[stamp_key(msg.header.stamp)] = time.monotonic()
+
+    def _on_command(self, msg) -> None:
+        sent = self.image_wall.pop(stamp_key(msg.header.stamp), None)
+        if sent is not None:
+            self.latencies.append(time.monotonic() - sent)
+
+    def _on_features(self, _msg) -> None:
+        self.features += 1
+
+    @property
+    def state(self) -> str:
+        """The controller's last state."""
+        return self.status[-1][1] if self.status else ""
+
+    def time_of(self, prefix: str) -> float | None:
+        """Sim time at which the controller first entered a state."""
+        return next((t for t, s in self.status if s.startswith(prefix)), None)
+
+
+def yaw_of(pose) -> float:
+    """Yaw (rad) of a PoseStamped's orientation."""
+    q = pose.pose.orientation
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def run_trial(args: argparse.Namespace) -> dict:
+    """One pick and place; returns the report."""
+    import os
+
+    import rclpy
+
+    from ibvs_common.graph import wait_for_nodes, wait_until
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    scenario = Path(args.scenario) if Path(args.scenario).is_file() else \
+        package_share("scara_driver_sim") / "config" / "scenarios" / f"{args.scenario}.yaml"
+    if args.small:
+        import yaml
+
+        data = yaml.safe_load(scenario.read_text()) or {}
+        data["camera"] = {**data.get("camera", {}), **SMALL_CAMERA}
+        scenario = out / f"{scenario.stem}_small.yaml"
+        write_atomically(scenario, yaml.safe_dump(data))
+    setpoint, task_parameters, _ = scenario_setpoint(scenario, args.clearance)
+    save_setpoint(setpoint, out / "setpoint.yaml")
+    controller_params = out / "ibvs_controller.yaml"
+    import yaml
+
+    write_atomically(controller_params, yaml.safe_dump({"ibvs_controller": {"ros__parameters": {
+        "setpoint_file": str((out / "setpoint.yaml").resolve()), "target_model": setpoint.target_model,
+        **task_parameters}}}))
+    env = ros_environment(domain_id=args.domain_id, log_dir=out / "ros_log")
+    os.environ.update(env)
+    profile = build_profile(args, scenario, controller_params)
+    log = open(out / "nodes.log", "w")
+    report: dict = {"scenario": scenario.name, "mode": args.mode, "time_mode": args.time_mode, "success": False}
+    started = time.monotonic()
+    with Pipeline(profile, env, output=log) as pipeline:
+        rclpy.init()
+        node = rclpy.create_node("ibvs_pick_place")
+        try:
+            monitor = Monitor(node)
+            missing = wait_for_nodes(node, pipeline.node_names, 60.0)
+            if missing:
+                raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
+            if not wait_until(node, lambda: monitor.features > 2 or bool(pipeline.dead()), 120.0):
+                raise RuntimeError("no features from the tracker")
+            from std_srvs.srv import SetBool
+
+            client = node.create_client(SetBool, "/ibvs/enable")
+            future = client.call_async(SetBool.Request(data=True))
+            if not wait_until(node, future.done, 30.0) or not future.result().success:
+                raise RuntimeError("the controller refused to start servoing")
+            enabled_at = monitor.sim_time
+            done = lambda: (monitor.state in ("IDLE:done",) or monitor.state.startswith("FAULT") or
+                            monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
+            wait_until(node, done, args.wall_timeout)
+            settle = monitor.sim_time
+            wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
+            converged_at = monitor.time_of("CONVERGED")
+            report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
+                       "final_state": monitor.state, "dead_nodes": pipeline.dead(),
+                       "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
+                       "final_error_px": float(monitor.last_step.get("max_point_error_px", "nan")),
+                       "final_error_norm_px": float(monitor.last_step.get("error_norm_px", "nan"))}
+            kinematics = ScaraKinematics()
+            positions = np.array(monitor.positions)
+            report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
+                                                          (positions > kinematics.upper + 1e-4)))
+            if monitor.latencies:
+                report["latency_ms"] = {"median": 1e3 * float(np.median(monitor.latencies)),
+                                        "p99": 1e3 * float(np.percentile(monitor.latencies, 99)),
+                                        "samples": len(monitor.latencies)}
+            fixture = load_scenario(scenario).fixture
+            if monitor.target_pose is not None:
+                p = monitor.target_pose.pose.position
+                report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
+                report["placement_yaw_error_deg"] = abs(math.degrees(
+                    (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
+            report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0
+                                     and report.get("placement_error_mm", 1e9) <= args.tolerance_mm
+                                     and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        report["unclean_stops"] = pipeline.stop()
+    log.close()
+    report["wall_time_s"] = time.monotonic() - started
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="ibvs_pick_place", description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="static_aruco", help="scenario name or YAML file")
+    parser.add_argument("--mode", choices=("stereo", "mono"), default="stereo")
+    parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
+    parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
+    parser.add_argument("--clearance", type=float, default=0.12, help="servo height above the grasp (m)")
+    parser.add_argument("--timeout", type=float, default=60.0, help="sim seconds for the whole task")
+    parser.add_argument("--wall-timeout", type=float, default=900.0, help="wall seconds for the whole task")
+    parser.add_argument("--tolerance-mm", type=float, default=2.0)
+    parser.add_argument("--tolerance-deg", type=float, default=2.0)
+    parser.add_argument("--domain-id", type=int, default=None)
+    parser.add_argument("--out", default="results/pick_and_place", help="folder for set-point, logs, report")
+    args = parser.parse_args(argv)
+    report = run_trial(args)
+    write_atomically(Path(args.out) / "report.json", json.dumps(report, indent=2))
+    convergence = report.get("convergence_time_s")
+    latency = report.get("latency_ms", {})
+    print(f"{report['mode']} IBVS pick and place ({report['scenario']}, {report['time_mode']}): "
+          f"{'SUCCESS' if report['success'] else 'FAILED'}")
+    print(f"  states: {' -> '.join(report.get('states', []))}")
+    print(f"  converged in {convergence:.2f} s (sim), final error {report.get('final_error_px', float('nan')):.3f} px"
+          if convergence is not None else "  did not converge")
+    if "placement_error_mm" in report:
+        print(f"  placed within {report['placement_error_mm']:.2f} mm and {report['placement_yaw_error_deg']:.2f} deg "
+              f"of the fixture; joint-limit violations: {report['joint_limit_violations']}")
+    if latency:
+        print(f"  image -> command latency across processes: median {latency['median']:.1f} ms, "
+              f"p99 {latency['p99']:.1f} ms ({latency['samples']} frames)")
+    print(f"  wall time {report['wall_time_s']:.1f} s; report {Path(args.out) / 'report.json'}")
+    return 0 if report["success"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

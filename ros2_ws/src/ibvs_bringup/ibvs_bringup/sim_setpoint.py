@@ -1,0 +1,95 @@
+"""``sim_setpoint``: the set-point and task parameters of a simulated scenario, from its ground truth.
+
+The servo pose puts the tool axis above the part's centre, ``--clearance`` metres above the suction
+contact, with the flange yaw of the part; the desired features are the part's features seen from that
+pose through the scenario's (rectified) stereo rig. Also computed: the quill descent from the servo pose
+to the grasp, and the joints above the fixture (same height, the fixture's yaw). Writes the set-point
+YAML and a parameter file for ``ibvs_controller`` (``setpoint_file``, ``grasp_descent``, ``place_joints``).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import yaml
+
+from ibvs_common.files import write_atomically
+from ibvs_controller.setpoint import SetPoint, save_setpoint
+from scara_description.camera import PinholeCamera
+from scara_description.kinematics import ScaraKinematics
+from scara_description.stereo_rig import StereoRig
+from scara_description.transforms import homogeneous, invert_transform, rot_z
+from scara_description.urdf import TOOL_LENGTH
+from scara_driver_sim.scenario import PartTrajectory, load_scenario
+from scara_driver_sim.world import part_features
+from stereo_camera.calibration_io import CameraCalibration, StereoExtrinsics
+from stereo_camera.rectification import StereoRectifier
+
+CONTACT_GAP = 0.003
+
+
+def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, dict, np.ndarray]:
+    """Set-point, controller parameters and servo joints of a scenario."""
+    scenario = load_scenario(scenario_path)
+    kinematics = ScaraKinematics()
+    spec = scenario.camera
+    camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
+    rig = StereoRig(camera=camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
+    x, y, yaw = PartTrajectory(scenario).pose(0.0)
+    features = part_features(scenario.part).points
+    top = float(features[:, 2].max())
+    elbow_up = scenario.robot_start[1] >= 0.0
+    flange_height = top + TOOL_LENGTH + CONTACT_GAP + clearance
+    q_servo = kinematics.inverse(np.array([x, y, flange_height]), yaw, elbow_up=elbow_up)
+    part_pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
+    world_points = features @ part_pose[:3, :3].T + part_pose[:3, 3]
+    flange = kinematics.forward(q_servo)
+    k = camera.matrix
+    calibration = CameraCalibration("sim", spec.width, spec.height, k, "plumb_bob", np.array(spec.distortion),
+                                    np.eye(3), np.hstack([k, np.zeros((3, 1))]))
+    left_to_right = rig.left_to_right
+    extrinsics = StereoExtrinsics(left_to_right[:3, :3].T, -left_to_right[:3, :3].T @ left_to_right[:3, 3])
+    rectifier = StereoRectifier(calibration, calibration, extrinsics)
+    pixels, in_left = [], None
+    for side, mount in (("left", rig.flange_to_left), ("right", rig.flange_to_right)):
+        world_to_camera = invert_transform(flange @ mount)
+        points = world_points @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
+        if side == "left":
+            in_left = points
+        raw = camera.project(points) if not any(spec.distortion) else _distorted(points, k, spec.distortion)
+        pixels.append(rectifier.rectify_points(side, raw))
+    setpoint = SetPoint(left=pixels[0], right=pixels[1], points=in_left @ rectifier.left_rotation.T,
+                        target_model=scenario.part, source=f"ground truth of {scenario_path.name}")
+    fx, fy, fyaw = scenario.fixture
+    q_place = kinematics.inverse(np.array([fx, fy, flange_height]), fyaw, elbow_up=elbow_up)
+    parameters = {"grasp_descent": float(clearance), "place_joints": [float(v) for v in q_place]}
+    return setpoint, parameters, q_servo
+
+
+def _distorted(points: np.ndarray, k: np.ndarray, distortion) -> np.ndarray:
+    import cv2
+
+    pixels, _ = cv2.projectPoints(points, np.zeros(3), np.zeros(3), k, np.array(distortion))
+    return pixels.reshape(-1, 2)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="sim_setpoint", description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, required=True)
+    parser.add_argument("--clearance", type=float, default=0.08, help="servo height above the grasp (m)")
+    parser.add_argument("--out", type=Path, required=True, help="set-point YAML to write")
+    parser.add_argument("--params-out", type=Path, required=True, help="ibvs_controller parameter file to write")
+    args = parser.parse_args(argv)
+    setpoint, parameters, q_servo = scenario_setpoint(args.scenario, args.clearance)
+    save_setpoint(setpoint, args.out)
+    parameters = {"setpoint_file": str(args.out.resolve()), "target_model": setpoint.target_model, **parameters}
+    write_atomically(args.params_out, yaml.safe_dump({"ibvs_controller": {"ros__parameters": parameters}}))
+    print(f"servo joints {np.round(q_servo, 4).tolist()}, set-point {args.out}, parameters {args.params_out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

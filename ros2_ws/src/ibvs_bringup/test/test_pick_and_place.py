@@ -1,0 +1,18 @@
+"""End to end: stereo IBVS picks the part and places it in the fixture, through the real node graph
+(separate processes, DDS), lockstep sim with small images; no joint leaves its limits."""
+import json
+import subprocess
+import sys
+
+
+def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--small", "--renderer", "tiny",
+                             "--timeout", "40", "--wall-timeout", "400", "--out", str(tmp_path)],
+                            env=ros_env, capture_output=True, text=True, timeout=600)
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
+    assert report["success"] and report["final_state"] == "IDLE:done"
+    assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
+    assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.0
+    assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
+    assert report["states"][:3] == ["IDLE", "SERVOING", "CONVERGED"]

@@ -1,0 +1,105 @@
+"""One step of the joint-space IBVS loop from matched stereo features (Eq. 10-34 put together).
+
+Modes: ``stereo`` (stereo interaction matrix, depth from disparity every frame, Eq. 15-24) and ``mono``
+(left camera only, Eq. 8-9, depth ``desired`` = the set-point's, ``constant`` or ``stereo`` = measured).
+The interaction matrix is evaluated at the ``current`` features, the ``desired`` ones or their ``mean``.
+Gain: constant, or adaptive ``lambda(||e||) = a exp(-b ||e||) + c`` (large near the goal, smaller far).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ibvs_common.feature_cloud import StereoFeatures
+from ibvs_controller.control_law import IbvsControlLaw, JointCommand
+from ibvs_controller.interaction import point_interaction_matrix, stereo_interaction_matrix
+from ibvs_controller.setpoint import SetPoint
+from ibvs_controller.total_jacobian import total_jacobian
+from scara_description.camera import PinholeCamera
+from scara_description.kinematics import JointLimits, ScaraKinematics
+from scara_description.validation import IbvsInputError
+
+MODES = ("stereo", "mono")
+MONO_DEPTHS = ("desired", "constant", "stereo")
+INTERACTION_AT = ("current", "desired", "mean")
+
+
+@dataclass(frozen=True)
+class ServoSettings:
+    """How the law is evaluated."""
+
+    mode: str = "stereo"
+    mono_depth: str = "desired"
+    constant_depth: float = 0.25
+    interaction_at: str = "current"
+    gain: float = 0.8
+    adaptive_gain: bool = False
+    gain_at_zero: float = 1.2
+    gain_at_infinity: float = 0.4
+    gain_slope: float = 0.02
+    damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        for value, choices, name in ((self.mode, MODES, "mode"), (self.mono_depth, MONO_DEPTHS, "mono_depth"),
+                                     (self.interaction_at, INTERACTION_AT, "interaction_at")):
+            if value not in choices:
+                raise IbvsInputError(f"{name} must be one of {choices}, got {value!r}")
+
+    def gain_for(self, error_norm: float) -> float:
+        """lambda for this error norm (px)."""
+        if not self.adaptive_gain:
+            return self.gain
+        a = self.gain_at_zero - self.gain_at_infinity
+        return a * float(np.exp(-self.gain_slope * error_norm)) + self.gain_at_infinity
+
+
+@dataclass(frozen=True)
+class ServoStep:
+    """A computed step: the command and the figures reported with it."""
+
+    command: JointCommand
+    error: np.ndarray
+    max_point_error_px: float
+    gain: float
+
+
+def feature_vector(features: StereoFeatures, mode: str) -> np.ndarray:
+    """``s`` in the layout of :meth:`SetPoint.feature_vector`."""
+    return features.left.reshape(-1) if mode == "mono" else np.hstack([features.left, features.right]).reshape(-1)
+
+
+def _interaction(mode: str, left: np.ndarray, right: np.ndarray, depth: np.ndarray, camera: PinholeCamera,
+                 baseline: float) -> np.ndarray:
+    if mode == "mono":
+        return point_interaction_matrix(left[:, 0], left[:, 1], depth, camera.fx, camera.fy, camera.cx, camera.cy)
+    return stereo_interaction_matrix(left[:, 0], left[:, 1], right[:, 0], right[:, 1], camera.fx, camera.fy,
+                                     camera.cx, camera.cy, baseline)
+
+
+def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, settings: ServoSettings,
+               kinematics: ScaraKinematics, camera: PinholeCamera, baseline: float, flange_to_camera: np.ndarray,
+               period: float, target_feature_velocity: np.ndarray | None = None) -> ServoStep:
+    """Joint velocities for the current features; every feature must be valid (raises IbvsInputError)."""
+    if len(features.ids) != setpoint.count:
+        raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
+    if not features.valid.all():
+        raise IbvsInputError(f"features {np.flatnonzero(~features.valid).tolist()} not seen")
+    mode = settings.mode
+    error = feature_vector(features, mode) - setpoint.feature_vector(mode)
+    depth_now = features.points[:, 2]
+    if mode == "mono":
+        depth_now = {"desired": setpoint.points[:, 2], "stereo": depth_now,
+                     "constant": np.full(setpoint.count, settings.constant_depth)}[settings.mono_depth]
+    current = _interaction(mode, features.left, features.right, depth_now, camera, baseline)
+    if settings.interaction_at == "current":
+        interaction = current
+    else:
+        desired = _interaction(mode, setpoint.left, setpoint.right, setpoint.points[:, 2], camera, baseline)
+        interaction = desired if settings.interaction_at == "desired" else 0.5 * (current + desired)
+    jacobian = total_jacobian(interaction, kinematics, q, flange_to_camera)
+    point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
+    gain = settings.gain_for(float(np.linalg.norm(error)))
+    law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)
+    command = law.joint_velocity(jacobian, error, q, period, target_feature_velocity=target_feature_velocity)
+    return ServoStep(command=command, error=error, max_point_error_px=float(point_errors.max()), gain=gain)

@@ -1,0 +1,115 @@
+"""The servo step on matched features, set-point files, and the pick-and-place state machine."""
+import numpy as np
+import pytest
+
+from ibvs_common.feature_cloud import StereoFeatures
+from ibvs_controller.kinematic_loop import camera_points, observe, table_square
+from ibvs_controller.servo import ServoSettings, servo_step
+from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
+from ibvs_controller.task import Task, TaskSettings
+from scara_description.kinematics import ScaraKinematics
+from scara_description.stereo_rig import StereoRig
+from scara_description.validation import IbvsInputError
+
+KIN = ScaraKinematics()
+RIG = StereoRig()
+Q_GOAL = np.array([0.3, 1.2, 0.1, 0.2])
+
+
+def features_at(points, q):
+    left, right = observe(points, KIN, RIG, q)
+    features = StereoFeatures.empty(len(points))
+    features.valid[:] = True
+    features.left, features.right = left, right
+    features.points = camera_points(points, KIN, q, RIG.flange_to_left)
+    return features
+
+
+def setpoint_of(points):
+    goal = features_at(points, Q_GOAL)
+    return SetPoint(goal.left, goal.right, goal.points, "aruco")
+
+
+@pytest.mark.parametrize("settings", [ServoSettings(), ServoSettings(mode="mono"), ServoSettings(interaction_at="mean"),
+                                      ServoSettings(mode="mono", mono_depth="constant", constant_depth=0.2),
+                                      ServoSettings(adaptive_gain=True)])
+def test_servo_steps_converge_on_ideal_features(settings):
+    points = table_square(KIN, RIG, Q_GOAL)
+    setpoint = setpoint_of(points)
+    q = Q_GOAL + np.array([0.1, -0.15, -0.03, 0.25])
+    for _ in range(600):
+        step = servo_step(features_at(points, q), setpoint, q, settings, KIN, RIG.camera, RIG.baseline,
+                          RIG.flange_to_left, 1.0 / 30.0)
+        q = q + step.command.velocity / 30.0
+        if step.max_point_error_px < 0.5:
+            break
+    assert step.max_point_error_px < 0.5
+
+
+def test_adaptive_gain_is_larger_near_the_goal():
+    settings = ServoSettings(adaptive_gain=True, gain_at_zero=1.5, gain_at_infinity=0.3, gain_slope=0.05)
+    assert settings.gain_for(0.0) == pytest.approx(1.5)
+    assert settings.gain_for(1e4) == pytest.approx(0.3)
+    assert ServoSettings(gain=0.7).gain_for(123.0) == 0.7
+
+
+def test_servo_refuses_missing_features_and_bad_settings():
+    points = table_square(KIN, RIG, Q_GOAL)
+    features = features_at(points, Q_GOAL)
+    features.valid[2] = False
+    with pytest.raises(IbvsInputError):
+        servo_step(features, setpoint_of(points), Q_GOAL, ServoSettings(), KIN, RIG.camera, RIG.baseline,
+                   RIG.flange_to_left, 1.0 / 30.0)
+    with pytest.raises(IbvsInputError):
+        ServoSettings(mode="tri")
+
+
+def test_setpoint_files_round_trip_and_refuse_bad_content(tmp_path):
+    setpoint = setpoint_of(table_square(KIN, RIG, Q_GOAL))
+    save_setpoint(setpoint, tmp_path / "sp.yaml")
+    loaded = load_setpoint(tmp_path / "sp.yaml")
+    np.testing.assert_allclose(loaded.left, setpoint.left)
+    np.testing.assert_allclose(loaded.points, setpoint.points)
+    assert loaded.target_model == "aruco"
+    text = (tmp_path / "sp.yaml").read_text()
+    (tmp_path / "bad.yaml").write_text(text.replace("u_r:", "u_r: .nan\n  u_x:", 1))
+    with pytest.raises(SetPointError, match="bad.yaml"):
+        load_setpoint(tmp_path / "bad.yaml")
+    (tmp_path / "empty.yaml").write_text("features: []\n")
+    with pytest.raises(SetPointError, match="features"):
+        load_setpoint(tmp_path / "empty.yaml")
+    with pytest.raises(SetPointError, match="cannot read"):
+        load_setpoint(tmp_path / "absent.yaml")
+
+
+def test_task_runs_grasp_and_place_phases_in_order():
+    task = Task(TaskSettings(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_descent=0.05,
+                             place_joints=(0.5, 0.5, 0.02, 0.0)))
+    task.enable(True)
+    task.on_servo_error(0.5, 10.0)
+    assert task.state == "SERVOING"
+    task.on_servo_error(0.5, 10.25)
+    assert task.state == "CONVERGED"
+    q = np.array([0.1, 0.2, 0.02, 0.3])
+    task.begin_grasp(q)
+    assert task.target[2] == pytest.approx(0.07)
+    velocity, reached = task.joint_move(q, KIN.velocity_limits)
+    assert velocity[2] > 0 and not reached
+    task.advance(task.target)
+    assert (task.phase, task.suction_request) == ("grip", True)
+    task.on_suction(True, np.array([0.1, 0.2, 0.07, 0.3]))
+    assert task.phase == "lift" and task.target[2] == pytest.approx(0.02)
+    for expected in ("move", "descend", "release"):
+        task.advance(task.target)
+        assert task.phase == expected
+    task.on_suction(True, np.array([0.5, 0.5, 0.07, 0.0]))
+    task.advance(task.target)
+    assert (task.state, task.phase) == ("IDLE", "done")
+
+
+def test_failed_grip_is_a_fault():
+    task = Task(TaskSettings(auto_grasp=True, grasp_descent=0.05))
+    task.begin_grasp(np.zeros(4))
+    task.advance(task.target)
+    task.on_suction(False, task.target)
+    assert task.state == "FAULT"
