@@ -61,7 +61,7 @@ def world_at_depth(part: str, depth: float, noise: float) -> SimWorld:
     """A world whose camera looks at the part from ``depth`` metres (flange height adapted)."""
     top = 0.0045 if part == "aruco" else 0.0065
     kinematics = dataclasses.replace(ScaraKinematics(), flange_height=depth + top + 0.05)
-    robot_start = (0.3, 1.2, 0.05, 0.3)
+    robot_start = (0.2, 1.5, 0.05, 0.3)
     rig_centre = kinematics.forward(np.array(robot_start)) @ StereoRig().flange_to_rig
     scenario = Scenario(part=part, robot_start=robot_start, part_start=(rig_centre[0, 3], rig_centre[1, 3], 0.4),
                         camera=CameraSpec(noise_std=noise), seed=1)

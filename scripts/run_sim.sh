@@ -1,11 +1,9 @@
 #!/usr/bin/env bash
 # The main job, from a fresh clone: set-up (idempotent), then the simulated pipeline with its report.
-# Today: the math-core benchmark (control-law step time, kinematic closed loop mono vs stereo), the
-# simulator benchmark (physics, rendering, real-time factor, lockstep throughput over DDS), the vision
-# benchmark (timing, accuracy against ground truth, calibration on OpenCV's samples) and the node graph
-# started by the launcher (driver, stereo_camera and feature_tracker real; controller and predictor
-# still placeholders).
-# Reports land in results/.
+# 1. benchmarks of the math core, the simulator and the vision front end (figures + JSON in results/);
+# 2. the simulated stereo-IBVS pick and place through the real node graph (lockstep sim, 640x480),
+#    then the same in mono mode, each with its report (results/pick_and_place_{stereo,mono}/report.json).
+# Exit code: non-zero when the stereo pick and place fails.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${IBVS_VENV:-$ROOT/.venv}"
@@ -17,4 +15,7 @@ eval "$("$VENV/bin/python" -m ibvs_common.ros_env --log-dir "$ROOT/ros2_ws/log/r
 "$VENV/bin/python" benchmarks/simulator.py --json results/simulator.json --sim-seconds 1 --lockstep-seconds 4 2>&1 \
   | grep --line-buffered -vE "^(ven =|Vendor =|Version =|Renderer =|GL_|EGL device|Loaded EGL|Destroy EGL|pybullet build)"
 "$VENV/bin/python" benchmarks/vision.py --json results/vision.json --frames 3 2>&1 | grep -v "^pybullet build"
-"$VENV/bin/ibvs_launch" --profile sim_static --duration "${IBVS_RUN_SECONDS:-5}" "$@"
+status=0
+"$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo "$@" || status=$?
+"$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono "$@" || echo "(mono pick and place failed)"
+exit $status

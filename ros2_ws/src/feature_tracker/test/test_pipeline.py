@@ -25,7 +25,7 @@ def pose_matrix(msg):
 @pytest.mark.parametrize("part", ["aruco", "round_part"])
 def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path, part):
     scenario = tmp_path / "scenario.yaml"
-    scenario.write_text(f"name: vision\npart: {part}\npart_start: [0.31, 0.235, 0.4]\n{CAMERA}")
+    scenario.write_text(f"name: vision\npart: {part}\npart_start: [0.268, 0.223, 0.4]\n{CAMERA}")
     clouds, targets, cameras = [], {}, {}
     probe.create_subscription(PointCloud2, "/features/stereo", clouds.append, 10)
     key = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)

@@ -12,7 +12,7 @@ from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld
 
 
-def rendered(part, yaw=0.4, position=(0.31, 0.235)):
+def rendered(part, yaw=0.4, position=(0.268, 0.223)):
     world = SimWorld(Scenario(part=part, part_start=(*position, yaw)), renderer="tiny")
     try:
         left, right = world.render()

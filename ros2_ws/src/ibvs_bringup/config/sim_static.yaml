@@ -1,7 +1,8 @@
 description: simulated pipeline, static part
 use_sim_time: true
 nodes:
-  - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0}
+  - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0,
+     parameters: ['ibvs_controller:config/ibvs_controller.yaml']}
   - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node, stop_rank: 1,
      parameters: ['scara_driver_sim:config/scara_driver.yaml']}
   - {name: stereo_camera, package: stereo_camera, executable: stereo_camera_node,

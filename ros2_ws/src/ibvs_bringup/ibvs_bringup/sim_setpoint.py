@@ -1,10 +1,11 @@
 """``sim_setpoint``: the set-point and task parameters of a simulated scenario, from its ground truth.
 
-The servo pose puts the tool axis above the part's centre, ``--clearance`` metres above the suction
-contact, with the flange yaw of the part; the desired features are the part's features seen from that
-pose through the scenario's (rectified) stereo rig. Also computed: the quill descent from the servo pose
-to the grasp, and the joints above the fixture (same height, the fixture's yaw). Writes the set-point
-YAML and a parameter file for ``ibvs_controller`` (``setpoint_file``, ``grasp_descent``, ``place_joints``).
+The servo pose puts the camera rig's centre above the part's centre (the part in the middle of both
+views), ``--clearance`` metres above the suction contact, with the flange yaw of the part; the desired
+features are the part's features seen from that pose through the scenario's (rectified) stereo rig. Also
+computed: the grasp offset (the tool moves by the rig's offset over the part, then down by the clearance)
+and the joints with the tool above the fixture (same height, the fixture's yaw). Writes the set-point YAML
+and a parameter file for ``ibvs_controller`` (``setpoint_file``, ``grasp_offset``, ``place_joints``).
 """
 from __future__ import annotations
 
@@ -42,7 +43,10 @@ def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, 
     top = float(features[:, 2].max())
     elbow_up = scenario.robot_start[1] >= 0.0
     flange_height = top + TOOL_LENGTH + CONTACT_GAP + clearance
-    q_servo = kinematics.inverse(np.array([x, y, flange_height]), yaw, elbow_up=elbow_up)
+    flange_rotation = rot_z(yaw) @ np.diag([1.0, -1.0, -1.0])
+    rig_offset = rig.flange_to_rig[:3, 3]
+    flange_xy = np.array([x, y, 0.0]) - flange_rotation @ rig_offset
+    q_servo = kinematics.inverse(np.array([flange_xy[0], flange_xy[1], flange_height]), yaw, elbow_up=elbow_up)
     part_pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
     world_points = features @ part_pose[:3, :3].T + part_pose[:3, 3]
     flange = kinematics.forward(q_servo)
@@ -64,7 +68,8 @@ def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, 
                         target_model=scenario.part, source=f"ground truth of {scenario_path.name}")
     fx, fy, fyaw = scenario.fixture
     q_place = kinematics.inverse(np.array([fx, fy, flange_height]), fyaw, elbow_up=elbow_up)
-    parameters = {"grasp_descent": float(clearance), "place_joints": [float(v) for v in q_place]}
+    parameters = {"grasp_offset": [float(rig_offset[0]), float(rig_offset[1]), float(clearance)],
+                  "place_joints": [float(v) for v in q_place]}
     return setpoint, parameters, q_servo
 
 

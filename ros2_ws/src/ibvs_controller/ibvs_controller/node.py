@@ -68,8 +68,8 @@ class IbvsControllerNode(Node):
             converge_hold_s=declare(self, "converge_hold_s", 0.3, "time below converge_px (s)", minimum=0.0,
                                     maximum=10.0),
             auto_grasp=declare(self, "auto_grasp", False, "after convergence: descend, grasp, place"),
-            grasp_descent=declare(self, "grasp_descent", 0.0, "quill travel from the servo pose to the part (m)",
-                                  minimum=0.0, maximum=0.15),
+            grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
+                                       "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture"))))
         offset = declare(self, "rig_offset", list(default_mount()[:3, 3]), "rig centre in the flange frame (m)",
                          read_only=True)
@@ -175,7 +175,7 @@ class IbvsControllerNode(Node):
             if task.state == "LOST":
                 task.set_state("SERVOING")
             if task.state == "CONVERGED" and task.settings.auto_grasp:
-                task.begin_grasp(self.q)
+                task.begin_grasp(self.q, self.kinematics)
                 return np.zeros(4)
             camera, baseline = self._rectified_camera()
             step = servo_step(features, self.setpoint, self.q, self.servo, self.kinematics, camera, baseline,

@@ -2,8 +2,9 @@
 
 States (published): IDLE -> SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE; LOST while the target's
 features are not all seen (zero command, back to SERVOING when they return); FAULT on bad input.
-GRASP: descend the quill by ``grasp_descent`` (blind: the servo has put the tool axis above the part),
-switch the suction on, lift back. PLACE: move in joint space to the taught ``place_joints``, descend,
+GRASP: move the tool by ``grasp_offset`` (flange frame: the servo set-point has the part under the camera
+rig, so the tool moves over it by the rig's offset and descends by the offset's z, blind), switch the
+suction on, lift back. PLACE: move in joint space to the taught ``place_joints``, descend,
 release, lift. Joint-space moves are proportional with the joint limits of the law.
 """
 from __future__ import annotations
@@ -11,6 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from scara_description.kinematics import ScaraKinematics, UnreachablePoseError
+from scara_description.transforms import homogeneous
 
 STATES = ("IDLE", "SERVOING", "CONVERGED", "GRASP", "PLACE", "LOST", "FAULT")
 QUILL = 2
@@ -23,7 +27,7 @@ class TaskSettings:
     converge_px: float = 1.0
     converge_hold_s: float = 0.3
     auto_grasp: bool = False
-    grasp_descent: float = 0.0
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     place_joints: tuple[float, ...] = ()
     move_gain: float = 2.0
     move_tolerance: float = 0.002
@@ -63,10 +67,23 @@ class Task:
         else:
             self.converged_since = None
 
-    def begin_grasp(self, q: np.ndarray) -> None:
-        """From CONVERGED: descend the quill by the grasp descent."""
-        self.target = q.copy()
-        self.target[QUILL] += self.settings.grasp_descent
+    @property
+    def descent(self) -> float:
+        """Quill travel from the servo height to the grasp (m)."""
+        return float(self.settings.grasp_offset[2])
+
+    def begin_grasp(self, q: np.ndarray, kinematics: ScaraKinematics) -> None:
+        """From CONVERGED: the joints that put the tool ``grasp_offset`` (flange frame) away from here."""
+        flange = kinematics.forward(q)
+        grasp = flange @ homogeneous(np.eye(3), np.array(self.settings.grasp_offset, dtype=float))
+        yaw = float(np.arctan2(flange[1, 0], flange[0, 0]))
+        try:
+            target = kinematics.inverse(grasp[:3, 3], yaw, elbow_up=bool(q[1] >= 0.0))
+        except UnreachablePoseError as exc:
+            self.set_state("FAULT", f"grasp unreachable: {exc}")
+            return
+        target[3] = q[3] + (target[3] - q[3] + np.pi) % (2 * np.pi) - np.pi
+        self.target = target
         self.set_state("GRASP", "descend")
 
     def joint_move(self, q: np.ndarray, velocity_limits: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -79,7 +96,7 @@ class Task:
 
     def advance(self, q: np.ndarray) -> None:
         """The next phase once a joint-space move has reached its target."""
-        d = self.settings.grasp_descent
+        d = self.descent
         if (self.state, self.phase) == ("GRASP", "descend"):
             self.suction_request = True
             self.set_state("GRASP", "grip")
@@ -105,9 +122,9 @@ class Task:
                 self.set_state("FAULT", "nothing gripped")
                 return
             self.target = q.copy()
-            self.target[QUILL] -= self.settings.grasp_descent
+            self.target[QUILL] -= self.descent
             self.set_state("GRASP", "lift")
         elif self.phase == "release":
             self.target = q.copy()
-            self.target[QUILL] -= self.settings.grasp_descent
+            self.target[QUILL] -= self.descent
             self.set_state("PLACE", "lift")

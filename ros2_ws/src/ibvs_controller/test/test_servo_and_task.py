@@ -83,22 +83,26 @@ def test_setpoint_files_round_trip_and_refuse_bad_content(tmp_path):
 
 
 def test_task_runs_grasp_and_place_phases_in_order():
-    task = Task(TaskSettings(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_descent=0.05,
+    task = Task(TaskSettings(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05),
                              place_joints=(0.5, 0.5, 0.02, 0.0)))
     task.enable(True)
     task.on_servo_error(0.5, 10.0)
     assert task.state == "SERVOING"
     task.on_servo_error(0.5, 10.25)
     assert task.state == "CONVERGED"
-    q = np.array([0.1, 0.2, 0.02, 0.3])
-    task.begin_grasp(q)
-    assert task.target[2] == pytest.approx(0.07)
+    q = np.array([0.3, 1.2, 0.02, 0.3])
+    task.begin_grasp(q, KIN)
+    assert task.state == "GRASP"
+    moved = np.linalg.inv(KIN.forward(q)) @ KIN.forward(task.target)
+    np.testing.assert_allclose(moved[:3, 3], [0.0, 0.06, 0.05], atol=1e-9)
+    np.testing.assert_allclose(moved[:3, :3], np.eye(3), atol=1e-9)
+    moved_quill = task.target[2]
     velocity, reached = task.joint_move(q, KIN.velocity_limits)
     assert velocity[2] > 0 and not reached
     task.advance(task.target)
     assert (task.phase, task.suction_request) == ("grip", True)
-    task.on_suction(True, np.array([0.1, 0.2, 0.07, 0.3]))
-    assert task.phase == "lift" and task.target[2] == pytest.approx(0.02)
+    task.on_suction(True, task.target)
+    assert task.phase == "lift" and task.target[2] == pytest.approx(moved_quill - 0.05)
     for expected in ("move", "descend", "release"):
         task.advance(task.target)
         assert task.phase == expected
@@ -108,8 +112,8 @@ def test_task_runs_grasp_and_place_phases_in_order():
 
 
 def test_failed_grip_is_a_fault():
-    task = Task(TaskSettings(auto_grasp=True, grasp_descent=0.05))
-    task.begin_grasp(np.zeros(4))
+    task = Task(TaskSettings(auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05)))
+    task.begin_grasp(np.array([0.3, 1.2, 0.02, 0.0]), KIN)
     task.advance(task.target)
     task.on_suction(False, task.target)
     assert task.state == "FAULT"

@@ -20,8 +20,8 @@ C920_640x480 = PinholeCamera(fx=622.0, fy=622.0, cx=320.0, cy=241.0, width=640, 
 
 
 def default_mount() -> np.ndarray:
-    """Rig frame in the flange frame: optical axes along the flange z axis, 4 cm beside the tool axis."""
-    return homogeneous(np.eye(3), np.array([0.0, 0.04, 0.0]))
+    """Rig frame in the flange frame: optical axes along the flange z axis, 6 cm beside the tool axis."""
+    return homogeneous(np.eye(3), np.array([0.0, 0.06, 0.0]))
 
 
 @dataclass(frozen=True)

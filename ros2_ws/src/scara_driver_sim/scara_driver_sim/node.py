@@ -71,7 +71,8 @@ class ScaraDriverNode(Node):
                           read_only=True)
         if backend != "pybullet":
             raise ValueError("backend 'serial' is not implemented yet (hardware issue); use 'pybullet'")
-        scenario_file = declare(self, "scenario_file", "", "scenario YAML (empty: static_aruco)", read_only=True)
+        scenario_file = declare(self, "scenario_file", "", "scenario YAML path, or the name of a shipped one "
+                                "(empty: static_aruco)", read_only=True)
         self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
                                  choices=("realtime", "lockstep"), read_only=True)
         renderer = declare(self, "renderer", "auto", "PyBullet renderer", choices=("auto", "tiny", "egl"),
@@ -88,8 +89,10 @@ class ScaraDriverNode(Node):
         self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "wall s to wait for a frame's answer",
                                         minimum=0.05, maximum=60.0)
         self.publish_images = declare(self, "publish_images", True, "render and publish the stereo images")
-        path = Path(scenario_file) if scenario_file else \
-            package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+        shipped = package_share("scara_driver_sim") / "config" / "scenarios"
+        path = shipped / "static_aruco.yaml" if not scenario_file else \
+            shipped / f"{scenario_file}.yaml" if "/" not in scenario_file and not scenario_file.endswith(".yaml") \
+            else Path(scenario_file)
         self.scenario = load_scenario(path)
         self.gate = SafetyGate(JointLimits.from_kinematics(self.kinematics), watchdog_timeout=watchdog,
                                max_command_age=max_command_age)

@@ -41,8 +41,8 @@ class PathSpec:
     direction: float = 0.0
     length: float = 0.1
     radius: float = 0.05
-    centre: tuple[float, float] = (0.31, 0.235)
-    bounds: tuple[float, float, float, float] = (0.25, 0.18, 0.37, 0.29)
+    centre: tuple[float, float] = (0.268, 0.223)
+    bounds: tuple[float, float, float, float] = (0.22, 0.18, 0.30, 0.26)
     yaw_rate: float = 0.0
 
 
@@ -68,9 +68,9 @@ class Scenario:
     """Everything the simulator needs to set up and replay a trial."""
 
     name: str = "static"
-    robot_start: tuple[float, float, float, float] = (0.3, 1.2, 0.05, 0.3)
+    robot_start: tuple[float, float, float, float] = (0.2, 1.5, 0.05, 0.3)
     part: str = "aruco"
-    part_start: tuple[float, float, float] = (0.31, 0.235, 0.4)
+    part_start: tuple[float, float, float] = (0.268, 0.223, 0.4)
     path: PathSpec = field(default_factory=PathSpec)
     camera: CameraSpec = field(default_factory=CameraSpec)
     fixture: tuple[float, float, float] = (0.05, 0.33, 0.0)

@@ -24,7 +24,7 @@ def stamp_seconds(stamp):
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def scenario_file(tmp_path, robot_start=(0.3, 1.2, 0.05, 0.3), extra=""):
+def scenario_file(tmp_path, robot_start=(0.2, 1.5, 0.05, 0.3), extra=""):
     path = tmp_path / "scenario.yaml"
     path.write_text(f"name: test\nrobot_start: {[float(v) for v in robot_start]}\npart: aruco\n{SMALL_CAMERA}{extra}")
     return path

@@ -11,7 +11,7 @@ from scara_driver_sim.scenario import CameraSpec, Scenario
 from scara_driver_sim.world import SimWorld, egl_available, part_features
 
 RENDERERS = ["tiny"] + (["egl"] if egl_available() else [])
-ROUND = Scenario(name="round", part="round_part", part_start=(0.31, 0.235, 0.4))
+ROUND = Scenario(name="round", part="round_part", part_start=(0.268, 0.223, 0.4))
 
 
 @pytest.fixture(scope="module", params=RENDERERS)
@@ -43,7 +43,7 @@ def dark_blob_centroids(image, seeds):
 
 
 def test_flange_link_matches_the_kinematic_model(round_world):
-    for q in ([0.3, 1.2, 0.05, 0.3], [-1.0, -0.5, 0.12, 4.0], [2.0, 2.2, 0.0, -5.5]):
+    for q in ([0.2, 1.5, 0.05, 0.3], [-1.0, -0.5, 0.12, 4.0], [2.0, 2.2, 0.0, -5.5]):
         q = np.array(q)
         for index, value in zip(round_world.joint_indices, q):
             round_world._call("resetJointState", round_world.robot_id, index, value, 0.0)
@@ -64,7 +64,7 @@ def test_rendered_images_obey_the_pinhole_model(round_world):
 def test_lens_distortion_follows_the_plumb_bob_model():
     c920 = (0.12, -0.26, 0.0, 0.0, 0.10)
     scenario = dataclasses.replace(ROUND, camera=CameraSpec(distortion=c920),
-                                   part_start=(0.33, 0.25, 0.4))
+                                   part_start=(0.29, 0.27, 0.4))
     world = SimWorld(scenario, renderer="tiny")
     try:
         left, _ = world.render()

@@ -1,5 +1,5 @@
 # The paper's assembly part (Fig. 10): a round piece, centre hole and four holes (the big one gives yaw).
 name: static_round_part
 part: round_part
-part_start: [0.31, 0.235, 0.4]
+part_start: [0.268, 0.223, 0.4]
 path: {type: static}

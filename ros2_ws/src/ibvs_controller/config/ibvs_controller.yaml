@@ -1,0 +1,23 @@
+ibvs_controller:
+  ros__parameters:
+    mode: stereo                 # stereo | mono (changeable at run time)
+    mono_depth: desired          # mono: desired (set-point depth, the paper's case) | constant | stereo
+    constant_depth: 0.25         # m
+    interaction_at: current      # current | desired | mean
+    gain: 0.8                    # lambda (1/s)
+    adaptive_gain: false         # lambda(|e|) = a exp(-b |e|) + c
+    gain_at_zero: 1.2            # a + c
+    gain_at_infinity: 0.4        # c
+    gain_slope: 0.02             # b (1/px)
+    damping: 0.0                 # damped least squares of J_T
+    target_model: aruco          # the tracker's target model (recorded in set-points)
+    setpoint_file: ""            # loaded at start-up; /ibvs/teach_setpoint saves to it
+    enabled: false               # servo from start-up (needs a set-point)
+    converge_px: 1.0             # largest point error of convergence (px)
+    converge_hold_s: 0.3
+    auto_grasp: false            # after convergence: descend, grasp, place, release
+    grasp_offset: [0.0, 0.06, 0.0]  # tool move from the servo pose to the grasp, flange frame (m; z = descent)
+    place_joints: [0.0, 0.0, 0.0, 0.0]   # taught joints above the fixture
+    rig_offset: [0.0, 0.06, 0.0] # rig centre in the flange frame (m)
+    rig_baseline: 0.06
+    rig_verge_angle: 0.0
