@@ -2,7 +2,8 @@
 
 Features carry the target model's ids, so a match is the same id in both images; it is accepted when
 it lies on the same row within ``row_tolerance`` px, has positive disparity and a depth
-``Z = fx * b / d`` inside ``[min_depth, max_depth]``. Rejections are counted by reason.
+``Z = fx * b / d`` inside ``[min_depth, max_depth]``. Rejections are counted by reason. Pixels are kept
+for every feature seen in an image (NaN where not seen); ``valid`` and the 3D point only for matches.
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ def match_and_triangulate(left: np.ndarray, right: np.ndarray, camera: PinholeCa
     """Matched features (all of the model, invalid where rejected) and the rejection counts by reason."""
     count = len(left)
     features = StereoFeatures.empty(count)
+    features.left[:], features.right[:] = left, right
     reasons: Counter = Counter()
     for i in range(count):
         seen_left, seen_right = np.isfinite(left[i]).all(), np.isfinite(right[i]).all()
@@ -48,7 +50,6 @@ def match_and_triangulate(left: np.ndarray, right: np.ndarray, camera: PinholeCa
             reasons["depth_out_of_range"] += 1
             continue
         features.valid[i] = True
-        features.left[i], features.right[i] = left[i], right[i]
     if features.valid.any():
         rows = np.flatnonzero(features.valid)
         features.points[rows] = triangulate_rectified(features.left[rows], features.right[rows, 0], camera, baseline)

@@ -154,7 +154,9 @@ def run_trial(args: argparse.Namespace) -> dict:
     report: dict = {"scenario": scenario.name, "mode": args.mode, "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
     with Pipeline(profile, env, output=log) as pipeline:
-        rclpy.init()
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node("ibvs_pick_place")
         try:
             monitor = Monitor(node)
@@ -223,7 +225,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--domain-id", type=int, default=None)
     parser.add_argument("--out", default="results/pick_and_place", help="folder for set-point, logs, report")
     args = parser.parse_args(argv)
-    report = run_trial(args)
+    try:
+        report = run_trial(args)
+    except KeyboardInterrupt:
+        print("ibvs_pick_place: interrupted; every node was stopped (controller first, then the driver)")
+        return 130
     write_atomically(Path(args.out) / "report.json", json.dumps(report, indent=2))
     convergence = report.get("convergence_time_s")
     latency = report.get("latency_ms", {})

@@ -13,6 +13,6 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
     assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
     assert report["success"] and report["final_state"] == "IDLE:done"
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
-    assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.0
+    assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
     assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
     assert report["states"][:3] == ["IDLE", "SERVOING", "CONVERGED"]

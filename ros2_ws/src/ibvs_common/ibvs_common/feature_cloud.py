@@ -1,8 +1,9 @@
 """The matched-features message: sensor_msgs/PointCloud2 with named fields, one point per feature.
 
 Fields (little-endian, 40 bytes a point): ``id`` (int32, the target model's feature index), ``valid``
-(int32, 1 when the feature was seen in both images and passed matching, else 0 and NaN coordinates),
-``u_l, v_l, u_r, v_r`` (float32, rectified pixels), ``x, y, z`` (float32, metres, left rectified optical
+(int32, 1 when the feature was seen in both images and passed matching, else 0 with NaN ``x, y, z``),
+``u_l, v_l, u_r, v_r`` (float32, rectified pixels; NaN in an image where the feature was not seen, so a
+monocular reader can use a left-only feature), ``x, y, z`` (float32, metres, left rectified optical
 frame), ``quality`` (float32, reserved for a per-feature score; 1.0 when valid). Every feature of the
 target model is present, in model order, so a reader knows which are missing. ``height = 1``,
 ``is_dense = False`` when any feature is invalid.

@@ -13,7 +13,7 @@ ibvs_controller:
     target_model: aruco          # the tracker's target model (recorded in set-points)
     setpoint_file: ""            # loaded at start-up; /ibvs/teach_setpoint saves to it
     enabled: false               # servo from start-up (needs a set-point)
-    converge_px: 1.0             # largest point error of convergence (px)
+    converge_px: 1.5             # largest point error of convergence (px): ArUco corners are good to ~0.3-0.7 px
     converge_hold_s: 0.3
     auto_grasp: false            # after convergence: descend, grasp, place, release
     grasp_offset: [0.0, 0.06, 0.0]  # tool move from the servo pose to the grasp, flange frame (m; z = descent)

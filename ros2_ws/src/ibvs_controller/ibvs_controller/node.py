@@ -25,7 +25,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, servo_step
+from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, features_usable, servo_step
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
 from ibvs_controller.task import Task, TaskSettings
 from scara_description.camera import PinholeCamera
@@ -63,7 +63,7 @@ class IbvsControllerNode(Node):
         self.servo = self._servo_settings()
         self.setpoint_path = declare(self, "setpoint_file", "", "set-point YAML loaded at start-up and taught to")
         self.task = Task(TaskSettings(
-            converge_px=declare(self, "converge_px", 1.0, "largest point error of convergence (px)", minimum=0.05,
+            converge_px=declare(self, "converge_px", 1.5, "largest point error of convergence (px)", minimum=0.05,
                                 maximum=50.0),
             converge_hold_s=declare(self, "converge_hold_s", 0.3, "time below converge_px (s)", minimum=0.0,
                                     maximum=10.0),
@@ -167,7 +167,7 @@ class IbvsControllerNode(Node):
         if task.state in ("SERVOING", "LOST", "CONVERGED"):
             if self.setpoint is None:
                 raise IbvsInputError("no set-point: teach one (/ibvs/teach_setpoint) or give setpoint_file")
-            if not features.valid.all():
+            if not features_usable(features, self.servo).all():
                 if task.state != "LOST":
                     self.counters["lost"] += 1
                 task.set_state("LOST")

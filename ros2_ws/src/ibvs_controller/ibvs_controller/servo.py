@@ -69,6 +69,14 @@ def feature_vector(features: StereoFeatures, mode: str) -> np.ndarray:
     return features.left.reshape(-1) if mode == "mono" else np.hstack([features.left, features.right]).reshape(-1)
 
 
+def features_usable(features: StereoFeatures, settings: ServoSettings) -> np.ndarray:
+    """Which features the law can use: matched ones (stereo, or mono with measured depth), else those
+    seen in the left image (mono)."""
+    if settings.mode == "mono" and settings.mono_depth != "stereo":
+        return np.isfinite(features.left).all(axis=1)
+    return features.valid
+
+
 def _interaction(mode: str, left: np.ndarray, right: np.ndarray, depth: np.ndarray, camera: PinholeCamera,
                  baseline: float) -> np.ndarray:
     if mode == "mono":
@@ -80,11 +88,12 @@ def _interaction(mode: str, left: np.ndarray, right: np.ndarray, depth: np.ndarr
 def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, settings: ServoSettings,
                kinematics: ScaraKinematics, camera: PinholeCamera, baseline: float, flange_to_camera: np.ndarray,
                period: float, target_feature_velocity: np.ndarray | None = None) -> ServoStep:
-    """Joint velocities for the current features; every feature must be valid (raises IbvsInputError)."""
+    """Joint velocities for the current features (raises IbvsInputError when one is not usable)."""
     if len(features.ids) != setpoint.count:
         raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
-    if not features.valid.all():
-        raise IbvsInputError(f"features {np.flatnonzero(~features.valid).tolist()} not seen")
+    usable = features_usable(features, settings)
+    if not usable.all():
+        raise IbvsInputError(f"features {np.flatnonzero(~usable).tolist()} not seen")
     mode = settings.mode
     error = feature_vector(features, mode) - setpoint.feature_vector(mode)
     depth_now = features.points[:, 2]

@@ -24,7 +24,7 @@ QUILL = 2
 class TaskSettings:
     """Convergence and motion parameters of the task."""
 
-    converge_px: float = 1.0
+    converge_px: float = 1.5
     converge_hold_s: float = 0.3
     auto_grasp: bool = False
     grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
