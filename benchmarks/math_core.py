@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ibvs_common.files import write_atomically
+
 from ibvs_controller.control_law import IbvsControlLaw
 from scara_description.kinematics import JointLimits
 from ibvs_controller.kinematic_loop import (camera_points, feature_vector, interaction_for, observe,
@@ -67,8 +69,7 @@ def main() -> int:
         report["kinematic_loop"][label] = figures
         print(f"  {label:22s} converged={result.converged} in {result.convergence_time:5.2f} s, "
               f"error {result.errors_px[0]:6.1f} -> {result.final_error_px:.3f} px")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=2))
+    write_atomically(args.json, json.dumps(report, indent=2))
     print(f"written {args.json}")
     return 0
 

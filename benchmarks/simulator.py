@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ibvs_common.files import write_atomically
+
 from ibvs_common.ros_env import ros_environment
 from scara_driver_sim.scenario import CameraSpec, Scenario
 from scara_driver_sim.world import SimWorld, egl_available
@@ -115,8 +117,7 @@ def main() -> int:
             report[f"{renderer}_{size}"] = figures
             print(f"{renderer:8s}  {size:7s}  {figures['physics_step_us']:9.0f} us  {figures['render_pair_ms']:10.1f} ms"
                   f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}", flush=True)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=2))
+    write_atomically(args.json, json.dumps(report, indent=2))
     print(f"written {args.json}")
     return 0
 

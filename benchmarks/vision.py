@@ -19,6 +19,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from ibvs_common.files import write_atomically
+
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
 from feature_tracker.targets import make_target
@@ -147,8 +149,7 @@ def main() -> int:
     print(f"calibration on OpenCV's samples: {c['pairs_used']} pairs, RMS left {c['left_rms_px']:.3f} / right "
           f"{c['right_rms_px']:.3f} / stereo {c['stereo_rms_px']:.3f} px, baseline {c['baseline_squares']:.3f} squares, "
           f"epipolar error after rectification RMS {c['epipolar_rms_px']:.3f} px (max {c['epipolar_max_px']:.2f})")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=2))
+    write_atomically(args.json, json.dumps(report, indent=2))
     print(f"written {args.json}")
     return 0
 

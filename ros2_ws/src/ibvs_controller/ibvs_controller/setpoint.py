@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ibvs_common.files import write_atomically
+from ibvs_common.files import read_yaml_mapping, write_atomically
 from scara_description.validation import IbvsInputError
 
 
@@ -56,13 +56,8 @@ def save_setpoint(setpoint: SetPoint, path: str | Path) -> None:
 def load_setpoint(path: str | Path) -> SetPoint:
     """Read and check a set-point YAML; errors name the file and the field."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise SetPointError(f"{path}: cannot read set-point ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise SetPointError(f"{path}: not valid YAML ({exc})") from exc
-    if not isinstance(data, dict) or not isinstance(data.get("features"), list) or not data["features"]:
+    data = read_yaml_mapping(path, SetPointError, "set-point")
+    if not isinstance(data.get("features"), list) or not data["features"]:
         raise SetPointError(f"{path}: field 'features' missing or empty")
     rows = []
     for k, feature in enumerate(data["features"]):

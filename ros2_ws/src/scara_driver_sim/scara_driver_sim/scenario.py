@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
+
+from ibvs_common.files import read_yaml_mapping
 
 from scara_description.validation import IbvsInputError
 
@@ -134,14 +135,8 @@ def validate(scenario: Scenario, where: str = "scenario") -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path}: not valid YAML ({exc})") from exc
-    return validate(_build(Scenario, data or {}, str(path)), str(path))
+    data = read_yaml_mapping(path, ScenarioError, "scenario")
+    return validate(_build(Scenario, data, str(path)), str(path))
 
 
 class PartTrajectory:

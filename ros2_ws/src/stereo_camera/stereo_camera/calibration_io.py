@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ibvs_common.files import write_atomically
+from ibvs_common.files import read_yaml_mapping, write_atomically
 from scara_description.validation import IbvsInputError
 
 
@@ -51,18 +51,6 @@ class StereoExtrinsics:
         return float(np.linalg.norm(self.translation))
 
 
-def _read_yaml(path: Path) -> dict:
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise CalibrationError(f"{path}: cannot read calibration file ({exc.strerror})") from exc
-    except yaml.YAMLError as exc:
-        raise CalibrationError(f"{path}: not valid YAML ({exc})") from exc
-    if not isinstance(data, dict):
-        raise CalibrationError(f"{path}: expected a mapping at the top level")
-    return data
-
-
 def _matrix(path: Path, data: dict, field: str, shape: tuple[int, int] | None) -> np.ndarray:
     entry = data.get(field)
     if not isinstance(entry, dict) or "data" not in entry:
@@ -83,7 +71,7 @@ def _matrix(path: Path, data: dict, field: str, shape: tuple[int, int] | None) -
 def load_camera_info_yaml(path: str | Path) -> CameraCalibration:
     """Read and check a camera_info YAML file."""
     path = Path(path)
-    data = _read_yaml(path)
+    data = read_yaml_mapping(path, CalibrationError, "calibration file")
     for field in ("image_width", "image_height"):
         if not isinstance(data.get(field), int) or data[field] <= 0:
             raise CalibrationError(f"{path}: field '{field}' missing or not a positive integer")
@@ -104,7 +92,7 @@ def load_camera_info_yaml(path: str | Path) -> CameraCalibration:
 def load_extrinsics_yaml(path: str | Path) -> StereoExtrinsics:
     """Read and check a stereo extrinsics YAML file."""
     path = Path(path)
-    data = _read_yaml(path)
+    data = read_yaml_mapping(path, CalibrationError, "calibration file")
     rotation = _matrix(path, data, "rotation", (3, 3))
     if not np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-6) or np.linalg.det(rotation) < 0.0:
         raise CalibrationError(f"{path}: field 'rotation' is not a rotation matrix")
