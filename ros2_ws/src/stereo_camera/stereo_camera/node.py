@@ -57,7 +57,8 @@ class StereoCameraNode(Node):
             ("right_calibration", "right camera_info YAML"), ("extrinsics", "stereo extrinsics YAML"))]
         self.alpha = declare(self, "alpha", 0.0, "rectification scaling: 0 crops to valid pixels, 1 keeps all",
                              minimum=0.0, maximum=1.0, read_only=True)
-        self.files_path = declare(self, "files_path", "", "folder of left*/right* pairs (source: files)", read_only=True)
+        self.files_path = declare(self, "files_path", "", "folder of left*/right* pairs, or 'left.mp4,right.mp4' "
+                                  "(source: files)", read_only=True)
         self.rate = declare(self, "rate", 30.0, "capture/replay rate for usb and files (Hz)", minimum=0.1,
                             maximum=120.0, read_only=True)
         self.usb = UsbSettings(
@@ -141,7 +142,12 @@ class StereoCameraNode(Node):
         self.counters["pairs"] += 1
 
     def _open(self) -> None:
-        self._capture = UsbStereoSource(self.usb) if self.source == "usb" else FileStereoSource(self.files_path)
+        if self.source == "usb":
+            self._capture = UsbStereoSource(self.usb)
+        elif "," in self.files_path:
+            self._capture = FileStereoSource.from_videos(*self.files_path.split(",", 1))
+        else:
+            self._capture = FileStereoSource(self.files_path)
 
     def _capture_pair(self) -> None:
         try:

@@ -63,3 +63,25 @@ def test_missing_usb_camera_is_reported_and_retried_without_crashing(ros_env, pr
         assert wait_until(probe, reported, 30.0), process.lines
         assert process.poll() is None
     assert process.poll() == 0
+
+
+def test_files_source_replays_two_videos(ros_env, probe, tmp_path):
+    import cv2
+
+    assert calibrate_main(["--images", str(SAMPLES), "--square", "0.025", "--out", str(tmp_path)]) == 0
+    videos = []
+    for side in ("left", "right"):
+        path = tmp_path / f"{side}.avi"
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (640, 480))
+        for image in sorted(SAMPLES.glob(f"{side}0*.jpg"))[:4]:
+            writer.write(cv2.imread(str(image)))
+        writer.release()
+        videos.append(str(path))
+    received = []
+    probe.create_subscription(Image, "/stereo/left/image_rect", received.append, qos_profile_sensor_data)
+    params = ["-p", "source:=files", "-p", f"files_path:={','.join(videos)}", "-p", "rate:=10.0",
+              "-p", f"left_calibration:={tmp_path / 'left.yaml'}", "-p", f"right_calibration:={tmp_path / 'right.yaml'}",
+              "-p", f"extrinsics:={tmp_path / 'extrinsics.yaml'}"]
+    with node_process("stereo_camera", "stereo_camera_node", ros_env, params) as process:
+        assert wait_until(probe, lambda: len(received) >= 6, 30.0), process.lines
+    assert received[-1].encoding == "bgr8" and received[-1].width == 640
