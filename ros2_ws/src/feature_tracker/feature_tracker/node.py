@@ -11,6 +11,7 @@ from typing import Sequence
 
 import cv2
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -18,7 +19,7 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
-from feature_tracker.targets import TARGET_MODELS, BlobTarget, make_target
+from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
@@ -47,8 +48,9 @@ class FeatureTrackerNode(Node):
         parameters = {
             "aruco": lambda: {"dictionary": declare(self, "aruco_dictionary", "DICT_4X4_50", "ArUco/AprilTag dictionary",
                                                     read_only=True),
-                              "marker_id": declare(self, "aruco_id", 0, "marker id", minimum=0, maximum=1023,
-                                                   read_only=True)},
+                              "marker_id": declare(self, "aruco_id", 0, "marker id (changeable at run time: "
+                                                   "the controller switches to the fixture's marker to place)",
+                                                   minimum=0, maximum=1023)},
             "round_part": lambda: {"ring_holes": declare(self, "ring_holes", 4, "holes around the centre", minimum=3,
                                                          maximum=12, read_only=True)},
             "blob": lambda: {"hsv_low": tuple(declare(self, "blob_hsv_low", [0, 120, 70], "HSV lower bound",
@@ -57,6 +59,7 @@ class FeatureTrackerNode(Node):
                                                        read_only=True))},
         }[model]()
         self.target = make_target(model, **parameters)
+        self.add_on_set_parameters_callback(self._on_parameters)
         self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
         self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
                                minimum=0.0, maximum=5.0)
@@ -79,6 +82,13 @@ class FeatureTrackerNode(Node):
         self._debug_pub = self.create_publisher(Image, "/features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_parameters(self, parameters) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name == "aruco_id" and isinstance(self.target, ArucoTarget):
+                self.target = ArucoTarget(dictionary=self.target.dictionary, marker_id=int(parameter.value))
+                self.get_logger().info(f"now tracking marker {parameter.value}")
+        return SetParametersResult(successful=True)
 
     def _detect(self, grey: np.ndarray, bgr: np.ndarray) -> np.ndarray:
         if isinstance(self.target, BlobTarget):

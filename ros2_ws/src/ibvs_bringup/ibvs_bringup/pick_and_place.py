@@ -1,8 +1,9 @@
 """``ibvs_pick_place``: the simulated stereo-IBVS pick and place through the real node graph, with its report.
 
-Generates the scenario's set-point (``sim_setpoint``), starts driver, stereo_camera, feature_tracker,
-target_predictor and ibvs_controller as separate processes (the launcher's :class:`Pipeline`), enables
-the servo and watches the task: SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE:done. Success: the part
+Generates the scenario's set-points (``sim_setpoint``: on the part, and on the fixture's marker), starts
+driver, stereo_camera, feature_tracker, target_predictor and ibvs_controller as separate processes (the
+launcher's :class:`Pipeline`), enables the servo and watches the task: SERVOING -> CONVERGED -> GRASP ->
+PLACE (approach, servo on the fixture's marker, descend, release) -> IDLE:done. Success: the part
 ends in the fixture within ``--tolerance-mm`` and ``--tolerance-deg`` (ground truth ``/sim/target_pose``)
 and no joint ever left its limits. Also measured: convergence time (sim s, from enable to CONVERGED),
 final feature error, and the image -> command latency across processes (wall time between the raw image
@@ -71,6 +72,7 @@ class Monitor:
         self.positions: list[np.ndarray] = []
         self.target_pose = None
         self.last_step: dict[str, str] = {}
+        self.converged_step: dict[str, str] = {}
         self.image_wall: dict[tuple[int, int], float] = {}
         self.latencies: list[float] = []
         self.features = 0
@@ -85,6 +87,8 @@ class Monitor:
     def _on_status(self, msg) -> None:
         if not self.status or self.status[-1][1] != msg.data:
             self.status.append((self.sim_time, msg.data))
+            if msg.data == "CONVERGED":
+                self.converged_step = dict(self.last_step)
 
     def _on_joints(self, msg) -> None:
         self.sim_time = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
@@ -139,13 +143,15 @@ def run_trial(args: argparse.Namespace) -> dict:
         data["camera"] = {**data.get("camera", {}), **SMALL_CAMERA}
         scenario = out / f"{scenario.stem}_small.yaml"
         write_atomically(scenario, yaml.safe_dump(data))
-    setpoint, task_parameters, _ = scenario_setpoint(scenario, args.clearance)
+    setpoint, place_setpoint, task_parameters, _ = scenario_setpoint(scenario, args.clearance)
     save_setpoint(setpoint, out / "setpoint.yaml")
+    save_setpoint(place_setpoint, out / "setpoint_place.yaml")
     controller_params = out / "ibvs_controller.yaml"
     import yaml
 
     write_atomically(controller_params, yaml.safe_dump({"ibvs_controller": {"ros__parameters": {
-        "setpoint_file": str((out / "setpoint.yaml").resolve()), "target_model": setpoint.target_model,
+        "setpoint_file": str((out / "setpoint.yaml").resolve()),
+        "place_setpoint_file": str((out / "setpoint_place.yaml").resolve()), "target_model": setpoint.target_model,
         **task_parameters}}}))
     env = ros_environment(domain_id=args.domain_id, log_dir=out / "ros_log")
     os.environ.update(env)
@@ -181,8 +187,9 @@ def run_trial(args: argparse.Namespace) -> dict:
             report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
                        "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                        "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
-                       "final_error_px": float(monitor.last_step.get("max_point_error_px", "nan")),
-                       "final_error_norm_px": float(monitor.last_step.get("error_norm_px", "nan"))}
+                       "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
+                       "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
+                       "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
             kinematics = ScaraKinematics()
             positions = np.array(monitor.positions)
             report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
@@ -236,7 +243,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"{report['mode']} IBVS pick and place ({report['scenario']}, {report['time_mode']}): "
           f"{'SUCCESS' if report['success'] else 'FAILED'}")
     print(f"  states: {' -> '.join(report.get('states', []))}")
-    print(f"  converged in {convergence:.2f} s (sim), final error {report.get('final_error_px', float('nan')):.3f} px"
+    print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
+          f"on the fixture's marker {report['place_final_error_px']:.3f} px"
           if convergence is not None else "  did not converge")
     if "placement_error_mm" in report:
         print(f"  placed within {report['placement_error_mm']:.2f} mm and {report['placement_yaw_error_deg']:.2f} deg "

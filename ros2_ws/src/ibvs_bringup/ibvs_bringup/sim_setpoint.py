@@ -3,9 +3,11 @@
 The servo pose puts the camera rig's centre above the part's centre (the part in the middle of both
 views), ``--clearance`` metres above the suction contact, with the flange yaw of the part; the desired
 features are the part's features seen from that pose through the scenario's (rectified) stereo rig. Also
-computed: the grasp offset (the tool moves by the rig's offset over the part, then down by the clearance)
-and the joints with the tool above the fixture (same height, the fixture's yaw). Writes the set-point YAML
-and a parameter file for ``ibvs_controller`` (``setpoint_file``, ``grasp_offset``, ``place_joints``).
+computed: the grasp offset (the tool moves by the rig's offset over the part, then down by the clearance),
+the place set-point (the fixture's marker seen with the tool above the fixture, same height, the
+fixture's yaw) and a deliberately coarse taught approach to it (``place_joints``: off by a few cm and
+degrees, as a hand-taught pose would be; the servo on the fixture's marker does the fine part). Writes
+both set-point YAMLs and a parameter file for ``ibvs_controller``.
 """
 from __future__ import annotations
 
@@ -24,53 +26,60 @@ from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, invert_transform, rot_z
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import PartTrajectory, load_scenario
-from scara_driver_sim.world import part_features
+from scara_driver_sim.world import fixture_marker_pose, part_features
 from stereo_camera.calibration_io import CameraCalibration, StereoExtrinsics
 from stereo_camera.rectification import StereoRectifier
 
 CONTACT_GAP = 0.003
 
 
-def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, dict, np.ndarray]:
-    """Set-point, controller parameters and servo joints of a scenario."""
+COARSE_APPROACH_ERROR = np.array([0.03, -0.03, 0.0, 0.05])
+
+
+def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, SetPoint, dict, np.ndarray]:
+    """Pick set-point, place set-point (on the fixture's marker), controller parameters and servo joints."""
     scenario = load_scenario(scenario_path)
     kinematics = ScaraKinematics()
     spec = scenario.camera
     camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
     rig = StereoRig(camera=camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
-    x, y, yaw = PartTrajectory(scenario).pose(0.0)
-    features = part_features(scenario.part).points
-    top = float(features[:, 2].max())
-    elbow_up = scenario.robot_start[1] >= 0.0
-    flange_height = top + TOOL_LENGTH + CONTACT_GAP + clearance
-    flange_rotation = rot_z(yaw) @ np.diag([1.0, -1.0, -1.0])
-    rig_offset = rig.flange_to_rig[:3, 3]
-    flange_xy = np.array([x, y, 0.0]) - flange_rotation @ rig_offset
-    q_servo = kinematics.inverse(np.array([flange_xy[0], flange_xy[1], flange_height]), yaw, elbow_up=elbow_up)
-    part_pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
-    world_points = features @ part_pose[:3, :3].T + part_pose[:3, 3]
-    flange = kinematics.forward(q_servo)
     k = camera.matrix
     calibration = CameraCalibration("sim", spec.width, spec.height, k, "plumb_bob", np.array(spec.distortion),
                                     np.eye(3), np.hstack([k, np.zeros((3, 1))]))
     left_to_right = rig.left_to_right
     extrinsics = StereoExtrinsics(left_to_right[:3, :3].T, -left_to_right[:3, :3].T @ left_to_right[:3, 3])
     rectifier = StereoRectifier(calibration, calibration, extrinsics)
-    pixels, in_left = [], None
-    for side, mount in (("left", rig.flange_to_left), ("right", rig.flange_to_right)):
-        world_to_camera = invert_transform(flange @ mount)
-        points = world_points @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
-        if side == "left":
-            in_left = points
-        raw = camera.project(points) if not any(spec.distortion) else _distorted(points, k, spec.distortion)
-        pixels.append(rectifier.rectify_points(side, raw))
-    setpoint = SetPoint(left=pixels[0], right=pixels[1], points=in_left @ rectifier.left_rotation.T,
-                        target_model=scenario.part, source=f"ground truth of {scenario_path.name}")
+    elbow_up = scenario.robot_start[1] >= 0.0
+    rig_offset = rig.flange_to_rig[:3, 3]
+
+    def features_from(q: np.ndarray, world_points: np.ndarray, model: str) -> SetPoint:
+        flange = kinematics.forward(q)
+        pixels, in_left = [], None
+        for side, mount in (("left", rig.flange_to_left), ("right", rig.flange_to_right)):
+            world_to_camera = invert_transform(flange @ mount)
+            points = world_points @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
+            in_left = points if side == "left" else in_left
+            raw = camera.project(points) if not any(spec.distortion) else _distorted(points, k, spec.distortion)
+            pixels.append(rectifier.rectify_points(side, raw))
+        return SetPoint(left=pixels[0], right=pixels[1], points=in_left @ rectifier.left_rotation.T,
+                        target_model=model, source=f"ground truth of {scenario_path.name}")
+
+    x, y, yaw = PartTrajectory(scenario).pose(0.0)
+    features = part_features(scenario.part).points
+    flange_height = float(features[:, 2].max()) + TOOL_LENGTH + CONTACT_GAP + clearance
+    flange_rotation = rot_z(yaw) @ np.diag([1.0, -1.0, -1.0])
+    flange_xy = np.array([x, y, 0.0]) - flange_rotation @ rig_offset
+    q_servo = kinematics.inverse(np.array([flange_xy[0], flange_xy[1], flange_height]), yaw, elbow_up=elbow_up)
+    part_pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
+    pick = features_from(q_servo, features @ part_pose[:3, :3].T + part_pose[:3, 3], scenario.part)
     fx, fy, fyaw = scenario.fixture
     q_place = kinematics.inverse(np.array([fx, fy, flange_height]), fyaw, elbow_up=elbow_up)
+    marker_pose = fixture_marker_pose(scenario)
+    marker_points = part_features("aruco").points @ marker_pose[:3, :3].T + marker_pose[:3, 3]
+    place = features_from(q_place, marker_points, "aruco")
     parameters = {"grasp_offset": [float(rig_offset[0]), float(rig_offset[1]), float(clearance)],
-                  "place_joints": [float(v) for v in q_place]}
-    return setpoint, parameters, q_servo
+                  "place_joints": [float(v) for v in q_place + COARSE_APPROACH_ERROR]}
+    return pick, place, parameters, q_servo
 
 
 def _distorted(points: np.ndarray, k: np.ndarray, distortion) -> np.ndarray:
@@ -88,11 +97,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="set-point YAML to write")
     parser.add_argument("--params-out", type=Path, required=True, help="ibvs_controller parameter file to write")
     args = parser.parse_args(argv)
-    setpoint, parameters, q_servo = scenario_setpoint(args.scenario, args.clearance)
-    save_setpoint(setpoint, args.out)
-    parameters = {"setpoint_file": str(args.out.resolve()), "target_model": setpoint.target_model, **parameters}
+    pick, place, parameters, q_servo = scenario_setpoint(args.scenario, args.clearance)
+    place_path = args.out.with_name(args.out.stem + "_place" + args.out.suffix)
+    save_setpoint(pick, args.out)
+    save_setpoint(place, place_path)
+    parameters = {"setpoint_file": str(args.out.resolve()), "place_setpoint_file": str(place_path.resolve()),
+                  "target_model": pick.target_model, **parameters}
     write_atomically(args.params_out, yaml.safe_dump({"ibvs_controller": {"ros__parameters": parameters}}))
-    print(f"servo joints {np.round(q_servo, 4).tolist()}, set-point {args.out}, parameters {args.params_out}")
+    print(f"servo joints {np.round(q_servo, 4).tolist()}, set-points {args.out} and {place_path}, "
+          f"parameters {args.params_out}")
     return 0
 
 

@@ -13,7 +13,8 @@ from typing import Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetParametersResult
+from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -34,6 +35,7 @@ from scara_description.stereo_rig import StereoRig, default_mount
 from scara_description.transforms import homogeneous
 from scara_description.validation import IbvsInputError
 
+SWITCH_SETTLE_S = 0.1
 SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",
                     "gain_at_zero", "gain_at_infinity", "gain_slope", "damping")
 
@@ -88,6 +90,16 @@ class IbvsControllerNode(Node):
                                     f"the controller expects {self.target_model!r}")
         if declare(self, "enabled", False, "servo from start-up"):
             self.task.enable(self.setpoint is not None)
+        place_file = declare(self, "place_setpoint_file", "", "set-point on the fixture's marker (placing)")
+        self.place_setpoint = load_setpoint(place_file) if place_file and Path(place_file).is_file() else None
+        self.pick_marker = declare(self, "pick_marker_id", 0, "tracker marker id of the part", minimum=0, maximum=1023)
+        self.place_marker = declare(self, "place_marker_id", 1, "tracker marker id of the fixture", minimum=0,
+                                    maximum=1023)
+        tracker = declare(self, "tracker_node", "feature_tracker", "node whose aruco_id is switched to place",
+                          read_only=True)
+        self._tracker_parameters = self.create_client(SetParameters, f"/{tracker}/set_parameters")
+        self._pending_switch = None
+        self._switched_at: float | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.q: np.ndarray | None = None
         self.infos: dict[str, CameraInfo] = {}
@@ -162,15 +174,23 @@ class IbvsControllerNode(Node):
 
     def _decide(self, features, now: float, period: float) -> np.ndarray:
         task = self.task
+        if task.state == "IDLE" and self._switched_at is not None:
+            return self._task_motion(now)
         if task.state in ("IDLE", "FAULT") or self.q is None or set(self.infos) != {"left", "right"}:
             return np.zeros(4)
-        if task.state in ("SERVOING", "LOST", "CONVERGED"):
-            if self.setpoint is None:
-                raise IbvsInputError("no set-point: teach one (/ibvs/teach_setpoint) or give setpoint_file")
+        if task.state in ("SERVOING", "LOST", "CONVERGED") or (task.state, task.phase) == ("PLACE", "servo"):
+            placing = task.state == "PLACE"
+            setpoint = self.place_setpoint if placing else self.setpoint
+            if setpoint is None:
+                raise IbvsInputError("no set-point" + (" for placing (place_setpoint_file)" if placing else
+                                                        ": teach one (/ibvs/teach_setpoint) or give setpoint_file"))
+            if placing and now <= (self._switched_at or 0.0) + SWITCH_SETTLE_S:
+                return np.zeros(4)
             if not features_usable(features, self.servo).all():
                 if task.state != "LOST":
                     self.counters["lost"] += 1
-                task.set_state("LOST")
+                if not placing:
+                    task.set_state("LOST")
                 return np.zeros(4)
             if task.state == "LOST":
                 task.set_state("SERVOING")
@@ -178,16 +198,46 @@ class IbvsControllerNode(Node):
                 task.begin_grasp(self.q, self.kinematics)
                 return np.zeros(4)
             camera, baseline = self._rectified_camera()
-            step = servo_step(features, self.setpoint, self.q, self.servo, self.kinematics, camera, baseline,
+            step = servo_step(features, setpoint, self.q, self.servo, self.kinematics, camera, baseline,
                               self._flange_to_camera(), period)
             self.counters["steps"] += 1
-            task.on_servo_error(step.max_point_error_px, now)
+            if task.on_servo_error(step.max_point_error_px, now):
+                if placing:
+                    task.begin_place_descent(self.q)
+                elif task.state == "SERVOING":
+                    task.set_state("CONVERGED")
             self._report_step(step)
             return step.command.velocity
-        return self._task_motion()
+        return self._task_motion(now)
 
-    def _task_motion(self) -> np.ndarray:
+    def _switch_tracker(self, marker_id: int) -> bool:
+        """Ask the tracker to follow another marker; True once it has answered."""
+        if self._pending_switch is None:
+            if not self._tracker_parameters.service_is_ready():
+                return False
+            value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=int(marker_id))
+            self._pending_switch = self._tracker_parameters.call_async(
+                SetParameters.Request(parameters=[Parameter(name="aruco_id", value=value)]))
+            return False
+        if not self._pending_switch.done():
+            return False
+        results = self._pending_switch.result().results
+        self._pending_switch = None
+        if not results or not results[0].successful:
+            raise IbvsInputError(f"the tracker refused to switch to marker {marker_id}")
+        return True
+
+    def _task_motion(self, now: float) -> np.ndarray:
         task = self.task
+        if (task.state, task.phase) == ("PLACE", "switch"):
+            if self._switch_tracker(self.place_marker):
+                self._switched_at = now
+                task.begin_place_servo()
+            return np.zeros(4)
+        if (task.state, task.phase) == ("IDLE", "done") and self._switched_at is not None:
+            if self._switch_tracker(self.pick_marker):
+                self._switched_at = None
+            return np.zeros(4)
         if task.suction_request is not None:
             if self._pending_suction is None and self._gripper.service_is_ready():
                 self._pending_suction = self._gripper.call_async(SetBool.Request(data=task.suction_request))

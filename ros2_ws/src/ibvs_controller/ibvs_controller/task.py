@@ -4,8 +4,9 @@ States (published): IDLE -> SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE; LOS
 features are not all seen (zero command, back to SERVOING when they return); FAULT on bad input.
 GRASP: move the tool by ``grasp_offset`` (flange frame: the servo set-point has the part under the camera
 rig, so the tool moves over it by the rig's offset and descends by the offset's z, blind), switch the
-suction on, lift back. PLACE: move in joint space to the taught ``place_joints``, descend,
-release, lift. Joint-space moves are proportional with the joint limits of the law.
+suction on, lift back. PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch
+the tracker to the fixture's marker and servo on it to the place set-point (fine), descend, release, lift.
+Joint-space moves are proportional and scaled into the joint velocity limits.
 """
 from __future__ import annotations
 
@@ -57,15 +58,25 @@ class Task:
         self.target = None
         self.set_state("SERVOING" if on else "IDLE")
 
-    def on_servo_error(self, max_point_error_px: float, now: float) -> None:
-        """Track convergence: CONVERGED after ``converge_hold_s`` below ``converge_px``."""
-        if max_point_error_px < self.settings.converge_px:
-            if self.converged_since is None:
-                self.converged_since = now
-            if now - self.converged_since >= self.settings.converge_hold_s:
-                self.set_state("CONVERGED")
-        else:
+    def on_servo_error(self, max_point_error_px: float, now: float) -> bool:
+        """Track convergence; True once every feature has stayed within ``converge_px`` for ``converge_hold_s``."""
+        if max_point_error_px >= self.settings.converge_px:
             self.converged_since = None
+            return False
+        if self.converged_since is None:
+            self.converged_since = now
+        return now - self.converged_since >= self.settings.converge_hold_s
+
+    def begin_place_servo(self) -> None:
+        """The tracker now sees the fixture's marker: servo on the place set-point."""
+        self.converged_since = None
+        self.set_state("PLACE", "servo")
+
+    def begin_place_descent(self, q: np.ndarray) -> None:
+        """Converged above the fixture: descend by the grasp descent."""
+        self.target = q.copy()
+        self.target[QUILL] += self.descent
+        self.set_state("PLACE", "descend")
 
     @property
     def descent(self) -> float:
@@ -96,7 +107,6 @@ class Task:
 
     def advance(self, q: np.ndarray) -> None:
         """The next phase once a joint-space move has reached its target."""
-        d = self.descent
         if (self.state, self.phase) == ("GRASP", "descend"):
             self.suction_request = True
             self.set_state("GRASP", "grip")
@@ -104,9 +114,8 @@ class Task:
             self.target = np.array(self.settings.place_joints, dtype=float)
             self.set_state("PLACE", "move")
         elif (self.state, self.phase) == ("PLACE", "move"):
-            self.target = q.copy()
-            self.target[QUILL] += d
-            self.set_state("PLACE", "descend")
+            self.target = None
+            self.set_state("PLACE", "switch")
         elif (self.state, self.phase) == ("PLACE", "descend"):
             self.suction_request = False
             self.set_state("PLACE", "release")

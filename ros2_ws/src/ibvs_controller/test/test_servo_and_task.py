@@ -86,10 +86,10 @@ def test_task_runs_grasp_and_place_phases_in_order():
     task = Task(TaskSettings(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05),
                              place_joints=(0.5, 0.5, 0.02, 0.0)))
     task.enable(True)
-    task.on_servo_error(0.5, 10.0)
-    assert task.state == "SERVOING"
-    task.on_servo_error(0.5, 10.25)
-    assert task.state == "CONVERGED"
+    assert not task.on_servo_error(0.5, 10.0)
+    assert not task.on_servo_error(1.2, 10.1)
+    assert not task.on_servo_error(0.5, 10.2)
+    assert task.on_servo_error(0.5, 10.45)
     q = np.array([0.3, 1.2, 0.02, 0.3])
     task.begin_grasp(q, KIN)
     assert task.state == "GRASP"
@@ -103,12 +103,23 @@ def test_task_runs_grasp_and_place_phases_in_order():
     assert (task.phase, task.suction_request) == ("grip", True)
     task.on_suction(True, task.target)
     assert task.phase == "lift" and task.target[2] == pytest.approx(moved_quill - 0.05)
-    for expected in ("move", "descend", "release"):
-        task.advance(task.target)
-        assert task.phase == expected
-    task.on_suction(True, np.array([0.5, 0.5, 0.07, 0.0]))
+    task.advance(task.target)
+    assert task.phase == "move"
+    np.testing.assert_allclose(task.target, [0.5, 0.5, 0.02, 0.0])
+    task.advance(task.target)
+    assert task.phase == "switch" and task.target is None
+    task.begin_place_servo()
+    assert task.phase == "servo"
+    q_above = np.array([0.5, 0.5, 0.02, 0.0])
+    task.begin_place_descent(q_above)
+    assert task.phase == "descend" and task.target[2] == pytest.approx(0.07)
+    task.advance(task.target)
+    assert (task.phase, task.suction_request) == ("release", False)
+    task.on_suction(True, task.target)
+    assert task.phase == "lift"
     task.advance(task.target)
     assert (task.state, task.phase) == ("IDLE", "done")
+    assert task.history[-1] == "IDLE:done"
 
 
 def test_failed_grip_is_a_fault():

@@ -10,6 +10,9 @@ frame (metres, radians). Path types:
 - ``figure_eight``: a Lissajous 1:2 figure of half-size ``radius`` around ``centre`` at mean ``speed``;
 - ``conveyor``: along ``direction`` at ``speed`` from ``start``, restarting after ``length``;
 - ``random_walk``: seeded, smooth (an Ornstein-Uhlenbeck velocity of scale ``speed``), kept in ``bounds``.
+
+The fixture ``(x, y, yaw)`` has a marker plate beside it (ArUco id 1 of the part's dictionary) at
+``fixture_marker`` ``(dx, dy)`` in the fixture's frame: the features the robot servoes on to place.
 """
 from __future__ import annotations
 
@@ -75,6 +78,7 @@ class Scenario:
     path: PathSpec = field(default_factory=PathSpec)
     camera: CameraSpec = field(default_factory=CameraSpec)
     fixture: tuple[float, float, float] = (0.05, 0.33, 0.0)
+    fixture_marker: tuple[float, float] = (0.0, -0.06)
     latency: float = 0.0
     seed: int = 0
 

@@ -35,6 +35,7 @@ CENTRE_HOLE_RADIUS = 0.005
 SUCTION_REACH = 0.012
 ARUCO_DICTIONARY = "DICT_4X4_50"
 ARUCO_ID = 0
+FIXTURE_MARKER_ID = 1
 
 
 def egl_available(timeout: float = 60.0) -> bool:
@@ -48,12 +49,12 @@ def egl_available(timeout: float = 60.0) -> bool:
         return False
 
 
-def aruco_bits() -> np.ndarray:
-    """6x6 cell pattern (1 = black) of the part's marker, border included, row 0 at the marker's top."""
+def aruco_bits(marker_id: int = ARUCO_ID) -> np.ndarray:
+    """6x6 cell pattern (1 = black) of a marker, border included, row 0 at the marker's top."""
     import cv2
 
     dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, ARUCO_DICTIONARY))
-    image = cv2.aruco.generateImageMarker(dictionary, ARUCO_ID, MARKER_CELLS)
+    image = cv2.aruco.generateImageMarker(dictionary, marker_id, MARKER_CELLS)
     return (image < 128).astype(int)
 
 
@@ -79,6 +80,13 @@ def part_features(part: str) -> PartFeatures:
     holes = [[0.0, 0.0, top]] + [[HOLE_RING_RADIUS * math.cos(k * math.pi / 2), HOLE_RING_RADIUS *
                                   math.sin(k * math.pi / 2), top] for k in range(4)]
     return PartFeatures(np.array(holes), ("centre", "hole_0", "hole_1", "hole_2", "hole_3"))
+
+
+def fixture_marker_pose(scenario: Scenario) -> np.ndarray:
+    """World pose (4x4) of the fixture's marker plate (frame at the centre of its base, z up)."""
+    x, y, yaw = scenario.fixture
+    offset = rot_z(yaw) @ np.array([*scenario.fixture_marker, 0.0])
+    return homogeneous(rot_z(yaw), np.array([x, y, 0.0]) + offset)
 
 
 class SimWorld:
@@ -109,7 +117,7 @@ class SimWorld:
         pybullet.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
         self._build_table()
         self._build_robot()
-        self.part_id = self._build_part(scenario.part)
+        self.part_id, self._part_centre_height = self._build_part(scenario.part)
         self._build_fixture()
         self._trajectory = PartTrajectory(scenario, self.physics_period)
         self._projection = opengl_projection_matrix(self.camera, self.renderer)
@@ -157,7 +165,8 @@ class SimWorld:
                                 rgbaColor=[0.03, 0.03, 0.03, 1])
         return visual, position
 
-    def _build_part(self, part: str) -> int:
+    def _build_part(self, part: str, marker_id: int = ARUCO_ID, mass: float = 0.05) -> tuple[int, float]:
+        """A part (or the fixture's marker plate) at the origin; returns its body id and half height."""
         if part == "aruco":
             base_visual = self._call("createVisualShape", self._pb.GEOM_BOX,
                                      halfExtents=[PLATE_SIZE / 2, PLATE_SIZE / 2, PLATE_HEIGHT / 2],
@@ -166,7 +175,7 @@ class SimWorld:
                                         halfExtents=[PLATE_SIZE / 2, PLATE_SIZE / 2, PLATE_HEIGHT / 2])
             base_height = PLATE_HEIGHT
             marks = []
-            bits = aruco_bits()
+            bits = aruco_bits(marker_id)
             for row in range(MARKER_CELLS):
                 for col in range(MARKER_CELLS):
                     if bits[row, col]:
@@ -183,17 +192,21 @@ class SimWorld:
             radii = (CENTRE_HOLE_RADIUS,) + HOLE_RADII
             marks = [self._mark_shape("disc", r, (x, y, DISC_HEIGHT / 2 + MARK_HEIGHT / 2))
                      for r, (x, y, _) in zip(radii, features)]
-        self._part_centre_height = base_height / 2
         count = len(marks)
-        return self._call("createMultiBody", baseMass=0.05, baseCollisionShapeIndex=base_collision,
+        body = self._call("createMultiBody", baseMass=mass, baseCollisionShapeIndex=base_collision,
                           baseVisualShapeIndex=base_visual, basePosition=(0, 0, base_height / 2),
                           linkMasses=[1e-4] * count, linkCollisionShapeIndices=[-1] * count,
                           linkVisualShapeIndices=[m[0] for m in marks], linkPositions=[m[1] for m in marks],
                           linkOrientations=[[0, 0, 0, 1]] * count, linkInertialFramePositions=[[0, 0, 0]] * count,
                           linkInertialFrameOrientations=[[0, 0, 0, 1]] * count, linkParentIndices=[0] * count,
                           linkJointTypes=[self._pb.JOINT_FIXED] * count, linkJointAxis=[[0, 0, 1]] * count)
+        return body, base_height / 2
 
     def _build_fixture(self) -> None:
+        marker, _ = self._build_part("aruco", FIXTURE_MARKER_ID, mass=0.0)
+        pose = fixture_marker_pose(self.scenario)
+        self._call("resetBasePositionAndOrientation", marker, (pose[0, 3], pose[1, 3], PLATE_HEIGHT / 2),
+                   quaternion_from_matrix(pose[:3, :3]))
         x, y, yaw = self.scenario.fixture
         rotation = rot_z(yaw)
         half = PLATE_SIZE / 2 + 0.006
