@@ -1,5 +1,6 @@
-"""End to end: stereo IBVS picks the part and places it in the fixture, through the real node graph
-(separate processes, DDS), lockstep sim with small images; no joint leaves its limits."""
+"""End to end: stereo IBVS picks the part and places it in the fixture (servoing on the fixture's marker),
+through the real node graph (separate processes, DDS), lockstep sim with small images; no joint leaves
+its limits."""
 import json
 import subprocess
 import sys
@@ -15,4 +16,6 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
     assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
     assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
-    assert report["states"][:3] == ["IDLE", "SERVOING", "CONVERGED"]
+    states = report["states"]
+    assert states.index("SERVOING") < states.index("CONVERGED") < states.index("PLACE:servo")
+    assert states[-1] == "IDLE:done"
