@@ -19,9 +19,6 @@ from ibvs_common.graph import wait_for_nodes, wait_until
 from ibvs_common.processes import ManagedProcess, find_executable
 from ibvs_common.ros_env import ros_environment
 
-GRAPH_TIMEOUT_S = 20.0
-
-
 def configure_test_environment(log_dir: Path) -> dict[str, str]:
     """Force the product's ROS environment (fresh domain id, logs in ``log_dir``) on this process."""
     env = ros_environment(log_dir=log_dir, domain_id=None if "IBVS_TEST_DOMAIN_ID" not in os.environ
@@ -65,5 +62,5 @@ def python_process(script: Path, env: Mapping[str, str], *args: str) -> Iterator
         process.stop()
 
 
-__all__ = ["GRAPH_TIMEOUT_S", "configure_test_environment", "node_process", "python_process",
+__all__ = ["configure_test_environment", "node_process", "python_process",
            "ros_probe_node", "wait_for_nodes", "wait_until"]

@@ -162,7 +162,7 @@ class IbvsControllerNode(Node):
         try:
             features = from_cloud(msg)
             self.last_features = features
-            velocity = self._decide(features, now, min(period, 0.2))
+            velocity = self._decide(features, now, min(period, 0.2), stamp)
         except (FeatureCloudError, IbvsInputError) as exc:
             self.counters["faults"] += 1
             self.counters["last_fault"] = str(exc)
@@ -172,7 +172,7 @@ class IbvsControllerNode(Node):
         self._publish_command(velocity, stamp)
         self._status_pub.publish(String(data=self.task.state + (f":{self.task.phase}" if self.task.phase else "")))
 
-    def _decide(self, features, now: float, period: float) -> np.ndarray:
+    def _decide(self, features, now: float, period: float, stamp) -> np.ndarray:
         task = self.task
         if task.state == "IDLE" and self._switched_at is not None:
             return self._task_motion(now)
@@ -206,7 +206,7 @@ class IbvsControllerNode(Node):
                     task.begin_place_descent(self.q)
                 elif task.state == "SERVOING":
                     task.set_state("CONVERGED")
-            self._report_step(step)
+            self._report_step(step, stamp)
             return step.command.velocity
         return self._task_motion(now)
 
@@ -255,7 +255,7 @@ class IbvsControllerNode(Node):
             return np.zeros(4)
         return velocity
 
-    def _report_step(self, step) -> None:
+    def _report_step(self, step, stamp) -> None:
         command = step.command
         self.last_step = {"error_norm_px": f"{command.error_norm:.3f}", "max_point_error_px":
                           f"{step.max_point_error_px:.3f}", "condition_number": f"{command.condition_number:.2f}",
@@ -265,7 +265,7 @@ class IbvsControllerNode(Node):
         status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state,
                                   values=[KeyValue(key=k, value=v) for k, v in self.last_step.items()])
         array = DiagnosticArray(status=[status])
-        array.header.stamp.sec, array.header.stamp.nanosec = 0, 0
+        array.header.stamp = stamp
         self._step_pub.publish(array)
 
     def _publish_command(self, velocity: np.ndarray, stamp) -> None:
