@@ -146,9 +146,10 @@ class RoundPartTarget:
 
     @staticmethod
     def _round(stat: np.ndarray) -> bool:
-        """A disc fills pi/4 of its bounding box and has one; squares, bars and crescents do not."""
+        """A disc fills about pi/4 of its bounding box (up to ~0.9 when pixelated); squares, bars and crescents
+        do not."""
         w, h = stat[cv2.CC_STAT_WIDTH], stat[cv2.CC_STAT_HEIGHT]
-        return 0.6 <= stat[cv2.CC_STAT_AREA] / float(w * h) <= 0.9 and 0.6 <= w / h <= 1.0 / 0.6
+        return 0.6 <= stat[cv2.CC_STAT_AREA] / float(w * h) <= 0.95 and 0.6 <= w / h <= 1.0 / 0.6
 
     def _best_pattern(self, centres: np.ndarray, areas: np.ndarray) -> list[int] | None:
         """Indices (centre, ring in order) of the hole set that forms the part, or None."""
