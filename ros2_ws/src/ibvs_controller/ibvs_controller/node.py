@@ -234,7 +234,7 @@ class IbvsControllerNode(Node):
                 self._switched_at = now
                 task.begin_place_servo()
             return np.zeros(4)
-        if (task.state, task.phase) == ("IDLE", "done") and self._switched_at is not None:
+        if task.state == "IDLE" and self._switched_at is not None:
             if self._switch_tracker(self.pick_marker):
                 self._switched_at = None
             return np.zeros(4)
