@@ -1,0 +1,76 @@
+"""Benchmark of the target-motion estimators on synthetic table-plane paths (no ROS).
+
+Prediction error 0.1 s ahead (30 Hz measurements, 0.5 mm noise, 12 s, with and without 20 % dropped
+frames) and the time of one update + predict. Prints the figures and writes JSON (default
+results/estimators.json).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ibvs_common.files import write_atomically
+from target_predictor.estimators import ESTIMATORS, make_estimator
+
+PERIOD, LOOK_AHEAD = 1.0 / 30.0, 0.1
+PATHS = {
+    "linear": lambda t: np.array([0.25 + 0.03 * t, 0.2 + 0.01 * t]),
+    "circular r=4cm": lambda t: np.array([0.27 + 0.04 * np.cos(0.75 * t), 0.22 + 0.04 * np.sin(0.75 * t)]),
+    "circular r=2cm": lambda t: np.array([0.27 + 0.02 * np.cos(2.0 * t), 0.22 + 0.02 * np.sin(2.0 * t)]),
+    "figure-eight": lambda t: np.array([0.27 + 0.04 * np.sin(0.6 * t), 0.22 + 0.02 * np.sin(1.2 * t)]),
+}
+
+
+def prediction_rms_mm(name: str, path, drop: float, seed: int = 0) -> float:
+    """RMS error (mm) of the prediction LOOK_AHEAD ahead after a 2 s warm-up."""
+    rng = np.random.default_rng(seed)
+    estimator = make_estimator(name)
+    errors = []
+    for k in range(int(12.0 / PERIOD)):
+        t = k * PERIOD
+        if k and rng.random() < drop:
+            continue
+        estimator.update(t, path(t) + rng.normal(0.0, 0.0005, 2))
+        if t > 2.0:
+            errors.append(np.linalg.norm(estimator.predict(t + LOOK_AHEAD)[0] - path(t + LOOK_AHEAD)))
+    return float(np.sqrt(np.mean(np.square(errors))) * 1e3)
+
+
+def step_us(name: str, repeats: int = 2000) -> float:
+    """Median time (us) of one update + one predict."""
+    estimator = make_estimator(name)
+    samples = np.empty(repeats)
+    for k in range(repeats):
+        point = PATHS["circular r=4cm"](k * PERIOD)
+        start = time.perf_counter()
+        estimator.update(k * PERIOD, point)
+        estimator.predict(k * PERIOD + LOOK_AHEAD)
+        samples[k] = time.perf_counter() - start
+    return float(np.median(samples) * 1e6)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", type=Path, default=Path("results/estimators.json"))
+    args = parser.parse_args()
+    report: dict = {"prediction_rms_mm": {}, "step_us": {}}
+    print(f"prediction error RMS 0.1 s ahead (mm); columns: {', '.join(ESTIMATORS)}")
+    for label, path in PATHS.items():
+        for drop in (0.0, 0.2):
+            row = {name: prediction_rms_mm(name, path, drop) for name in ESTIMATORS}
+            report["prediction_rms_mm"][f"{label}, drop {drop:.0%}"] = row
+            print(f"  {label:15s} drop {drop:4.0%}: " + "  ".join(f"{row[n]:6.2f}" for n in ESTIMATORS))
+    for name in ESTIMATORS:
+        report["step_us"][name] = step_us(name)
+    print("update + predict: " + ", ".join(f"{n} {v:.0f} us" for n, v in report["step_us"].items()))
+    write_atomically(args.json, json.dumps(report, indent=2))
+    print(f"written {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,319 @@
+"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39) and RLS.
+
+Each estimator tracks one point of the target on the table plane, ``(x, y)`` in metres in the robot's base
+frame, from time-stamped measurements (the triangulated feature mapped through forward kinematics), and
+predicts its position and velocity at any later time. On the table the part's own motion is simple
+(straight lines, arcs), free of the camera's ego-motion, which is why the estimation happens there and not
+in the image (the image motion is target motion plus the motion the camera's twist causes, Eq. 32).
+
+Common behaviour: predictions through gaps follow the stamps; a measurement whose innovation fails the
+gate is rejected (an outlier) and counted; after ``loss_timeout`` seconds without an accepted measurement
+the estimator resets. filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+
+from scara_description.validation import IbvsInputError, as_finite_array
+
+ESTIMATORS = ("none", "kf", "ekf", "rls")
+CHI2_2DOF_997 = 11.62
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Noise and gating of the estimators (SI units)."""
+
+    measurement_std: float = 0.0005
+    acceleration_std: float = 0.05
+    turn_acceleration_std: float = 2.0
+    gate: float = CHI2_2DOF_997
+    loss_timeout: float = 0.5
+    forgetting: float = 0.8
+
+
+@dataclass(frozen=True)
+class Update:
+    """What one measurement did: accepted or rejected as an outlier, and its normalized innovation."""
+
+    accepted: bool
+    innovation: np.ndarray
+    nis: float
+
+
+class _Base:
+    """Bookkeeping shared by every estimator: timestamps, gating, loss timeout, reset count."""
+
+    def __init__(self, settings: EstimatorSettings) -> None:
+        self.settings = settings
+        self.resets = 0
+        self.rejected = 0
+        self.last_time: float | None = None
+        self.last_accepted: float | None = None
+
+    @property
+    def initialized(self) -> bool:
+        """True once a measurement has been accepted since the last reset."""
+        return self.last_accepted is not None
+
+    def reset(self) -> None:
+        """Forget the track (the next measurement starts a new one)."""
+        self.resets += 1
+        self.last_time = self.last_accepted = None
+        self._reset()
+
+    def update(self, t: float, measurement: np.ndarray) -> Update:
+        """Fold in the position ``measurement`` (2,) taken at time ``t`` (s)."""
+        z = as_finite_array("measurement", measurement, (2,))
+        if self.last_time is not None and t < self.last_time:
+            raise IbvsInputError(f"measurement at {t:.6f} s is older than the last one ({self.last_time:.6f} s)")
+        if self.last_accepted is not None and t - self.last_accepted > self.settings.loss_timeout:
+            self.reset()
+        if not self.initialized:
+            self._start(t, z)
+            self.last_time = self.last_accepted = t
+            return Update(True, np.zeros(2), 0.0)
+        update = self._update(t, z)
+        self.last_time = t
+        if update.accepted:
+            self.last_accepted = t
+        else:
+            self.rejected += 1
+        return update
+
+    def predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position (2,) and velocity (2,) at time ``t`` (not before the last measurement)."""
+        if not self.initialized:
+            raise IbvsInputError("no measurement yet")
+        return self._predict(max(t, self.last_time))
+
+
+class NoPrediction(_Base):
+    """The last measurement, standing still (the ``none`` estimator)."""
+
+    def _reset(self) -> None:
+        self._position = None
+
+    def _start(self, t: float, z: np.ndarray) -> None:
+        self._position = z
+
+    def _update(self, t: float, z: np.ndarray) -> Update:
+        innovation = z - self._position
+        self._position = z
+        return Update(True, innovation, 0.0)
+
+    def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self._position.copy(), np.zeros(2)
+
+
+class ConstantVelocityKalman(_Base):
+    """Linear Kalman filter, state ``(x, y, vx, vy)``, white-noise acceleration."""
+
+    def _reset(self) -> None:
+        self._filter = None
+
+    def _start(self, t: float, z: np.ndarray) -> None:
+        kf = KalmanFilter(dim_x=4, dim_z=2)
+        kf.x = np.array([[z[0]], [z[1]], [0.0], [0.0]])
+        kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+        kf.R = np.eye(2) * self.settings.measurement_std ** 2
+        kf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [0.05 ** 2] * 2)
+        self._filter = kf
+
+    def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        q1 = Q_discrete_white_noise(dim=2, dt=max(dt, 1e-6), var=self.settings.acceleration_std ** 2)
+        q = np.zeros((4, 4))
+        q[np.ix_([0, 2], [0, 2])] = q1
+        q[np.ix_([1, 3], [1, 3])] = q1
+        return f, q
+
+    def _update(self, t: float, z: np.ndarray) -> Update:
+        kf = self._filter
+        kf.F, kf.Q = self._transition(t - self.last_time)
+        kf.predict()
+        innovation = z.reshape(2, 1) - kf.H @ kf.x
+        s = kf.H @ kf.P @ kf.H.T + kf.R
+        nis = (innovation.T @ np.linalg.solve(s, innovation)).item()
+        if nis > self.settings.gate:
+            return Update(False, innovation.ravel(), nis)
+        kf.update(z.reshape(2, 1))
+        return Update(True, innovation.ravel(), nis)
+
+    def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        f, _ = self._transition(t - self.last_time)
+        state = (f @ self._filter.x).ravel()
+        return state[:2], state[2:]
+
+
+def ctrv_step(state: np.ndarray, dt: float) -> np.ndarray:
+    """Constant turn rate and velocity motion (the paper's Eq. 36, integrated exactly).
+
+    ``state = (x, y, heading, speed, turn_rate)``; for a turn rate ~0 the second-order expansion in the
+    turn rate (the form of the paper's Eq. 35), which joins the exact arc smoothly.
+    """
+    x, y, heading, speed, turn = state
+    if abs(turn) < 1e-6:
+        c, s = np.cos(heading), np.sin(heading)
+        return np.array([x + speed * dt * c - 0.5 * speed * dt * dt * turn * s,
+                         y + speed * dt * s + 0.5 * speed * dt * dt * turn * c, heading + turn * dt, speed, turn])
+    new_heading = heading + turn * dt
+    return np.array([x + speed / turn * (np.sin(new_heading) - np.sin(heading)),
+                     y + speed / turn * (np.cos(heading) - np.cos(new_heading)), new_heading, speed, turn])
+
+
+def ctrv_jacobian(state: np.ndarray, dt: float) -> np.ndarray:
+    """``d ctrv_step / d state`` (5x5): the EKF's F (Eq. 35, 37), derived for the exact integration."""
+    _, _, heading, speed, turn = state
+    jac = np.eye(5)
+    if abs(turn) < 1e-6:
+        c, s = np.cos(heading), np.sin(heading)
+        jac[0, 2] = -speed * dt * s - 0.5 * speed * dt * dt * turn * c
+        jac[0, 3] = dt * c - 0.5 * dt * dt * turn * s
+        jac[0, 4] = -0.5 * speed * dt * dt * s
+        jac[1, 2] = speed * dt * c - 0.5 * speed * dt * dt * turn * s
+        jac[1, 3] = dt * s + 0.5 * dt * dt * turn * c
+        jac[1, 4] = 0.5 * speed * dt * dt * c
+    else:
+        h1 = heading + turn * dt
+        s0, c0, s1, c1 = np.sin(heading), np.cos(heading), np.sin(h1), np.cos(h1)
+        jac[0, 2] = speed / turn * (c1 - c0)
+        jac[0, 3] = (s1 - s0) / turn
+        jac[0, 4] = speed * dt * c1 / turn - speed * (s1 - s0) / turn ** 2
+        jac[1, 2] = speed / turn * (s1 - s0)
+        jac[1, 3] = (c0 - c1) / turn
+        jac[1, 4] = speed * dt * s1 / turn - speed * (c0 - c1) / turn ** 2
+    jac[2, 4] = dt
+    return jac
+
+
+class _CtrvFilter(ExtendedKalmanFilter):
+    """filterpy's EKF with the nonlinear CTRV prediction (its own ``predict`` is linear)."""
+
+    def __init__(self) -> None:
+        super().__init__(dim_x=5, dim_z=2)
+        self.dt = 0.0
+
+    def predict_x(self, u=0) -> None:
+        self.F = ctrv_jacobian(self.x.ravel(), self.dt)
+        self.x = ctrv_step(self.x.ravel(), self.dt).reshape(5, 1)
+
+
+def _hx(x: np.ndarray) -> np.ndarray:
+    return x[:2]
+
+
+def _h_jacobian(x: np.ndarray) -> np.ndarray:
+    return np.array([[1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0]])
+
+
+class CtrvExtendedKalman(_Base):
+    """Extended Kalman filter on the paper's model (Eq. 35-39): position, heading, speed, turn rate."""
+
+    def _reset(self) -> None:
+        self._filter = None
+        self._first = None
+
+    def _start(self, t: float, z: np.ndarray) -> None:
+        self._first = (t, z)
+        self._filter = None
+
+    def _initialise(self, t: float, z: np.ndarray) -> None:
+        t0, z0 = self._first
+        delta = z - z0
+        dt = max(t - t0, 1e-6)
+        ekf = _CtrvFilter()
+        ekf.x = np.array([[z[0]], [z[1]], [np.arctan2(delta[1], delta[0])], [np.linalg.norm(delta) / dt], [0.0]])
+        ekf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [1.0, 0.05 ** 2, 0.5 ** 2])
+        ekf.R = np.eye(2) * self.settings.measurement_std ** 2
+        self._filter = ekf
+
+    def _process_noise(self, dt: float) -> np.ndarray:
+        heading = float(self._filter.x[2, 0])
+        g = np.array([[0.5 * dt * dt * np.cos(heading), 0.0], [0.5 * dt * dt * np.sin(heading), 0.0],
+                      [0.0, 0.5 * dt * dt], [dt, 0.0], [0.0, dt]])
+        return g @ np.diag([self.settings.acceleration_std ** 2, self.settings.turn_acceleration_std ** 2]) @ g.T
+
+    def _update(self, t: float, z: np.ndarray) -> Update:
+        if self._filter is None:
+            self._initialise(t, z)
+            return Update(True, np.zeros(2), 0.0)
+        ekf = self._filter
+        ekf.dt = t - self.last_time
+        ekf.Q = self._process_noise(ekf.dt)
+        ekf.predict()
+        innovation = z.reshape(2, 1) - _hx(ekf.x)
+        s = _h_jacobian(ekf.x) @ ekf.P @ _h_jacobian(ekf.x).T + ekf.R
+        nis = (innovation.T @ np.linalg.solve(s, innovation)).item()
+        if nis > self.settings.gate:
+            return Update(False, innovation.ravel(), nis)
+        ekf.update(z.reshape(2, 1), _h_jacobian, _hx)
+        return Update(True, innovation.ravel(), nis)
+
+    def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if self._filter is None:
+            return self._first[1].copy(), np.zeros(2)
+        state = ctrv_step(self._filter.x.ravel(), t - self.last_time)
+        heading, speed = state[2], state[3]
+        return state[:2], speed * np.array([np.cos(heading), np.sin(heading)])
+
+
+class RecursiveLeastSquares(_Base):
+    """Exponentially weighted least squares of a local constant-velocity model ``p(t) = a + b (t - t0)``.
+
+    One RLS per axis with forgetting factor ``forgetting`` per sample; the time origin ``t0`` follows the
+    track so the regressor stays well conditioned.
+    """
+
+    def _reset(self) -> None:
+        self._theta = self._p = None
+        self._origin = 0.0
+        self._residual_var = None
+
+    def _start(self, t: float, z: np.ndarray) -> None:
+        self._origin = t
+        self._theta = np.array([[z[0], z[1]], [0.0, 0.0]])
+        self._p = np.diag([1.0, 100.0])
+        self._residual_var = self.settings.measurement_std ** 2
+
+    def _recentre(self, t: float) -> None:
+        shift = t - self._origin
+        transform = np.array([[1.0, shift], [0.0, 1.0]])
+        self._theta = transform @ self._theta
+        self._p = transform @ self._p @ transform.T
+        self._origin = t
+
+    def _update(self, t: float, z: np.ndarray) -> Update:
+        self._recentre(self.last_time)
+        phi = np.array([1.0, t - self._origin])
+        innovation = z - phi @ self._theta
+        nis = float(innovation @ innovation) / (self._residual_var * (1.0 + float(phi @ self._p @ phi)))
+        if nis > self.settings.gate:
+            return Update(False, innovation, nis)
+        lam = self.settings.forgetting
+        gain = self._p @ phi / (lam + float(phi @ self._p @ phi))
+        self._theta = self._theta + np.outer(gain, innovation)
+        self._p = (self._p - np.outer(gain, phi @ self._p)) / lam
+        self._residual_var = 0.9 * self._residual_var + 0.1 * max(float(innovation @ innovation) / 2.0,
+                                                                  self.settings.measurement_std ** 2)
+        return Update(True, innovation, nis)
+
+    def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        phi = np.array([1.0, t - self._origin])
+        return phi @ self._theta, self._theta[1].copy()
+
+
+def make_estimator(name: str, settings: EstimatorSettings | None = None) -> _Base:
+    """The estimator by name (one of ``ESTIMATORS``)."""
+    classes = {"none": NoPrediction, "kf": ConstantVelocityKalman, "ekf": CtrvExtendedKalman,
+               "rls": RecursiveLeastSquares}
+    if name not in classes:
+        raise IbvsInputError(f"unknown estimator {name!r}; one of {ESTIMATORS}")
+    estimator = classes[name](settings or EstimatorSettings())
+    estimator._reset()
+    return estimator

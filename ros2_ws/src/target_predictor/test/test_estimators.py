@@ -1,0 +1,107 @@
+"""Estimators on synthetic table-plane trajectories: prediction error, turning motion, gaps, outliers."""
+import time
+
+import numpy as np
+import pytest
+
+from scara_description.finite_difference import central_difference_jacobian
+from scara_description.validation import IbvsInputError
+from target_predictor.estimators import ESTIMATORS, ctrv_jacobian, ctrv_step, make_estimator
+
+PERIOD = 1.0 / 30.0
+LOOK_AHEAD = 0.1
+
+
+def linear(t):
+    return np.array([0.25 + 0.03 * t, 0.2 + 0.01 * t])
+
+
+def circular(t, radius=0.04, speed=0.03):
+    angle = speed * t / radius
+    return np.array([0.27 + radius * np.cos(angle), 0.22 + radius * np.sin(angle)])
+
+
+def figure_eight(t, radius=0.04, omega=0.6):
+    return np.array([0.27 + radius * np.sin(omega * t), 0.22 + 0.5 * radius * np.sin(2 * omega * t)])
+
+
+def prediction_rms(name, path, noise=0.0005, drop=0.0, seconds=12.0, seed=0):
+    """RMS error of the position predicted LOOK_AHEAD ahead, after a 2 s warm-up."""
+    rng = np.random.default_rng(seed)
+    estimator = make_estimator(name)
+    errors = []
+    for k in range(int(seconds / PERIOD)):
+        t = k * PERIOD
+        if k > 0 and rng.random() < drop:
+            continue
+        estimator.update(t, path(t) + rng.normal(0.0, noise, 2))
+        if t > 2.0:
+            predicted, _ = estimator.predict(t + LOOK_AHEAD)
+            errors.append(np.linalg.norm(predicted - path(t + LOOK_AHEAD)))
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+@pytest.mark.parametrize("path", [linear, circular, figure_eight], ids=["linear", "circular", "figure_eight"])
+@pytest.mark.parametrize("drop", [0.0, 0.2])
+def test_every_estimator_predicts_better_than_none(path, drop):
+    baseline = prediction_rms("none", path, drop=drop)
+    for name, factor in (("kf", 0.5), ("ekf", 0.5), ("rls", 0.8)):
+        assert prediction_rms(name, path, drop=drop) < factor * baseline, name
+
+
+def test_ekf_beats_kf_on_turning_motion():
+    tight = lambda t: circular(t, radius=0.02, speed=0.04)
+    assert prediction_rms("ekf", tight) < prediction_rms("kf", tight)
+
+
+def test_velocity_estimates_on_a_line():
+    for name in ("kf", "ekf", "rls"):
+        estimator = make_estimator(name)
+        for k in range(200):
+            estimator.update(k * PERIOD, linear(k * PERIOD))
+        _, velocity = estimator.predict(200 * PERIOD)
+        np.testing.assert_allclose(velocity, [0.03, 0.01], atol=2e-3, err_msg=name)
+
+
+@pytest.mark.parametrize("state", [np.array([0.2, 0.1, 0.7, 0.05, 0.8]), np.array([0.2, 0.1, -2.0, 0.03, 1e-8])])
+def test_ctrv_jacobian_matches_finite_differences(state):
+    numeric = central_difference_jacobian(lambda s: ctrv_step(s, 0.05), state, step=1e-7)
+    np.testing.assert_allclose(ctrv_jacobian(state, 0.05), numeric, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls"])
+def test_outliers_are_gated_and_loss_resets(name):
+    estimator = make_estimator(name)
+    for k in range(60):
+        estimator.update(k * PERIOD, linear(k * PERIOD))
+    update = estimator.update(60 * PERIOD, linear(60 * PERIOD) + np.array([0.05, 0.0]))
+    assert not update.accepted and estimator.rejected == 1
+    predicted, _ = estimator.predict(61 * PERIOD)
+    assert np.linalg.norm(predicted - linear(61 * PERIOD)) < 0.002
+    resets = estimator.resets
+    estimator.update(60 * PERIOD + 2.0, np.array([0.3, 0.3]))
+    assert estimator.resets == resets + 1
+    np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
+
+
+def test_bad_input_is_refused():
+    estimator = make_estimator("kf")
+    with pytest.raises(IbvsInputError):
+        estimator.predict(0.0)
+    estimator.update(1.0, np.array([0.1, 0.1]))
+    with pytest.raises(IbvsInputError):
+        estimator.update(0.5, np.array([0.1, 0.1]))
+    with pytest.raises(IbvsInputError):
+        estimator.update(2.0, np.array([np.nan, 0.1]))
+    with pytest.raises(IbvsInputError):
+        make_estimator("particle")
+
+
+def test_every_estimator_is_fast_enough_for_a_frame():
+    for name in ESTIMATORS:
+        estimator = make_estimator(name)
+        start = time.perf_counter()
+        for k in range(300):
+            estimator.update(k * PERIOD, circular(k * PERIOD))
+            estimator.predict(k * PERIOD + LOOK_AHEAD)
+        assert (time.perf_counter() - start) / 300 < 0.005, name
