@@ -16,7 +16,8 @@ from ibvs_common.files import write_atomically
 
 from ibvs_controller.control_law import IbvsControlLaw
 from scara_description.kinematics import JointLimits
-from ibvs_controller.kinematic_loop import (camera_points, feature_vector, interaction_for, observe,
+from ibvs_controller.interaction import stack_features
+from ibvs_controller.kinematic_loop import (camera_points, interaction_for, observe,
                                             run_kinematic_loop, table_square)
 from ibvs_controller.total_jacobian import total_jacobian
 from scara_description.kinematics import ScaraKinematics
@@ -32,8 +33,8 @@ def time_control_step(mode: str, rig: StereoRig, iterations: int) -> dict[str, f
     points = table_square(KIN, rig, Q_GOAL)
     left, right = observe(points, KIN, rig, Q_START)
     depth = camera_points(points, KIN, Q_START, rig.flange_to_left)[:, 2]
-    goal = feature_vector(*observe(points, KIN, rig, Q_GOAL), mode)
-    error = feature_vector(left, right, mode) - goal
+    goal = stack_features(*observe(points, KIN, rig, Q_GOAL), mode)
+    error = stack_features(left, right, mode) - goal
     law = IbvsControlLaw(JointLimits.from_kinematics(KIN), gain=1.0)
     samples = np.empty(iterations)
     for i in range(iterations):

@@ -121,3 +121,22 @@ def general_stereo_interaction_matrix(left_px: np.ndarray, right_px: np.ndarray,
     right = point_interaction_matrix(right_px[:, 0], right_px[:, 1], depth_right, right_camera.fx,
                                      right_camera.fy, right_camera.cx, right_camera.cy)
     return _interleave_stereo(left, right @ twist_transform(rotation, origin))
+
+
+IBVS_MODES = ("stereo", "mono")
+
+
+def stack_features(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
+    """The feature vector ``s`` of N matches (Nx2 left, Nx2 right pixels) in the layout of the matrices
+    above: ``(u, v)`` per point for ``mono`` (left camera), ``(u_l, v_l, u_r, v_r)`` per point for ``stereo``."""
+    return np.asarray(left).reshape(-1) if mode == "mono" else np.hstack([left, right]).reshape(-1)
+
+
+def interaction_matrix(mode: str, left: np.ndarray, right: np.ndarray, depth: np.ndarray, camera: PinholeCamera,
+                       baseline: float) -> np.ndarray:
+    """The matrix matching :func:`stack_features` for a rectified pair: mono with the given depths (the left
+    camera), or stereo with depth from disparity."""
+    if mode == "mono":
+        return point_interaction_matrix(left[:, 0], left[:, 1], depth, camera.fx, camera.fy, camera.cx, camera.cy)
+    return stereo_interaction_matrix(left[:, 0], left[:, 1], right[:, 0], right[:, 1], camera.fx, camera.fy,
+                                     camera.cx, camera.cy, baseline)

@@ -12,14 +12,13 @@ import numpy as np
 
 from ibvs_controller.control_law import IbvsControlLaw
 from scara_description.kinematics import JointLimits
-from ibvs_controller.interaction import (general_stereo_interaction_matrix, point_interaction_matrix,
-                                         stereo_interaction_matrix)
+from ibvs_controller.interaction import (IBVS_MODES, general_stereo_interaction_matrix, interaction_matrix,
+                                         stack_features)
 from ibvs_controller.total_jacobian import total_jacobian
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
 
-MODES = ("mono", "stereo")
 MONO_DEPTHS = ("desired", "current")
 
 
@@ -50,21 +49,13 @@ def observe(world_points: np.ndarray, kinematics: ScaraKinematics, rig: StereoRi
     return left, right
 
 
-def feature_vector(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
-    """Stacked features: ``(u, v)`` per point for mono, ``(u_l, v_l, u_r, v_r)`` per point for stereo."""
-    return left.reshape(-1) if mode == "mono" else np.hstack([left, right]).reshape(-1)
-
-
 def interaction_for(mode: str, rig: StereoRig, left: np.ndarray, right: np.ndarray,
                     mono_depth: np.ndarray) -> np.ndarray:
-    """Interaction matrix of the current features (twist of the left camera)."""
-    cam = rig.camera
-    if mode == "mono":
-        return point_interaction_matrix(left[:, 0], left[:, 1], mono_depth, cam.fx, cam.fy, cam.cx, cam.cy)
-    if rig.is_parallel:
-        return stereo_interaction_matrix(left[:, 0], left[:, 1], right[:, 0], right[:, 1], cam.fx, cam.fy,
-                                         cam.cx, cam.cy, rig.baseline)
-    return general_stereo_interaction_matrix(left, right, cam, cam, rig.left_to_right)
+    """Interaction matrix of the current features (twist of the left camera); raw features of a verged rig
+    use the general stereo form."""
+    if mode == "stereo" and not rig.is_parallel:
+        return general_stereo_interaction_matrix(left, right, rig.camera, rig.camera, rig.left_to_right)
+    return interaction_matrix(mode, left, right, mono_depth, rig.camera, rig.baseline)
 
 
 @dataclass
@@ -93,19 +84,19 @@ def run_kinematic_loop(world_points: np.ndarray, q_start: np.ndarray, q_goal: np
     ``current`` the true current depths. Convergence time is the first time the largest per-point pixel
     error drops below the tolerance.
     """
-    if mode not in MODES or mono_depth not in MONO_DEPTHS:
-        raise ValueError(f"mode must be one of {MODES} and mono_depth one of {MONO_DEPTHS}")
+    if mode not in IBVS_MODES or mono_depth not in MONO_DEPTHS:
+        raise ValueError(f"mode must be one of {IBVS_MODES} and mono_depth one of {MONO_DEPTHS}")
     kinematics = kinematics or ScaraKinematics()
     rig = rig or StereoRig()
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain)
     goal_left, goal_right = observe(world_points, kinematics, rig, q_goal)
-    desired = feature_vector(goal_left, goal_right, mode)
+    desired = stack_features(goal_left, goal_right, mode)
     goal_depth = camera_points(world_points, kinematics, q_goal, rig.flange_to_left)[:, 2]
     q = np.array(q_start, dtype=float)
     result = LoopResult(False, float("nan"), float("nan"), 0.0, 0.0)
     for step in range(int(round(duration / period)) + 1):
         left, right = observe(world_points, kinematics, rig, q)
-        error = feature_vector(left, right, mode) - desired
+        error = stack_features(left, right, mode) - desired
         error_px = float(np.linalg.norm(error.reshape(-1, 2), axis=1).max())
         result.times.append(step * period)
         result.errors_px.append(error_px)

@@ -13,14 +13,14 @@ import numpy as np
 
 from ibvs_common.feature_cloud import StereoFeatures
 from ibvs_controller.control_law import IbvsControlLaw, JointCommand
-from ibvs_controller.interaction import point_interaction_matrix, stereo_interaction_matrix
+from ibvs_controller.interaction import IBVS_MODES, interaction_matrix, stack_features
 from ibvs_controller.setpoint import SetPoint
 from ibvs_controller.total_jacobian import total_jacobian
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.validation import IbvsInputError
 
-MODES = ("stereo", "mono")
+MODES = IBVS_MODES
 MONO_DEPTHS = ("desired", "constant", "stereo")
 INTERACTION_AT = ("current", "desired", "mean")
 
@@ -64,25 +64,12 @@ class ServoStep:
     gain: float
 
 
-def feature_vector(features: StereoFeatures, mode: str) -> np.ndarray:
-    """``s`` in the layout of :meth:`SetPoint.feature_vector`."""
-    return features.left.reshape(-1) if mode == "mono" else np.hstack([features.left, features.right]).reshape(-1)
-
-
 def features_usable(features: StereoFeatures, settings: ServoSettings) -> np.ndarray:
     """Which features the law can use: matched ones (stereo, or mono with measured depth), else those
     seen in the left image (mono)."""
     if settings.mode == "mono" and settings.mono_depth != "stereo":
         return np.isfinite(features.left).all(axis=1)
     return features.valid
-
-
-def _interaction(mode: str, left: np.ndarray, right: np.ndarray, depth: np.ndarray, camera: PinholeCamera,
-                 baseline: float) -> np.ndarray:
-    if mode == "mono":
-        return point_interaction_matrix(left[:, 0], left[:, 1], depth, camera.fx, camera.fy, camera.cx, camera.cy)
-    return stereo_interaction_matrix(left[:, 0], left[:, 1], right[:, 0], right[:, 1], camera.fx, camera.fy,
-                                     camera.cx, camera.cy, baseline)
 
 
 def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, settings: ServoSettings,
@@ -95,16 +82,16 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     if not usable.all():
         raise IbvsInputError(f"features {np.flatnonzero(~usable).tolist()} not seen")
     mode = settings.mode
-    error = feature_vector(features, mode) - setpoint.feature_vector(mode)
+    error = stack_features(features.left, features.right, mode) - setpoint.feature_vector(mode)
     depth_now = features.points[:, 2]
     if mode == "mono":
         depth_now = {"desired": setpoint.points[:, 2], "stereo": depth_now,
                      "constant": np.full(setpoint.count, settings.constant_depth)}[settings.mono_depth]
-    current = _interaction(mode, features.left, features.right, depth_now, camera, baseline)
+    current = interaction_matrix(mode, features.left, features.right, depth_now, camera, baseline)
     if settings.interaction_at == "current":
         interaction = current
     else:
-        desired = _interaction(mode, setpoint.left, setpoint.right, setpoint.points[:, 2], camera, baseline)
+        desired = interaction_matrix(mode, setpoint.left, setpoint.right, setpoint.points[:, 2], camera, baseline)
         interaction = desired if settings.interaction_at == "desired" else 0.5 * (current + desired)
     jacobian = total_jacobian(interaction, kinematics, q, flange_to_camera)
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)

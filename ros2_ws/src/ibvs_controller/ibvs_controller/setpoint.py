@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 
 from ibvs_common.files import read_yaml_mapping, write_atomically
+from ibvs_controller.interaction import stack_features
 from scara_description.validation import IbvsInputError
 
 
@@ -40,7 +41,7 @@ class SetPoint:
 
     def feature_vector(self, mode: str) -> np.ndarray:
         """``s*``: ``(u, v)`` per point (mono, left camera) or ``(u_l, v_l, u_r, v_r)`` per point (stereo)."""
-        return self.left.reshape(-1) if mode == "mono" else np.hstack([self.left, self.right]).reshape(-1)
+        return stack_features(self.left, self.right, mode)
 
 
 def save_setpoint(setpoint: SetPoint, path: str | Path) -> None:

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.kinematic_loop import camera_points, feature_vector, interaction_for, observe
+from ibvs_controller.interaction import stack_features
+from ibvs_controller.kinematic_loop import camera_points, interaction_for, observe
 from ibvs_controller.total_jacobian import total_jacobian
 from scara_description.finite_difference import central_difference_jacobian
 from scara_description.kinematics import ScaraKinematics
@@ -33,6 +34,6 @@ def test_total_jacobian_matches_finite_differences(q, mode, verge_deg):
     left, right = observe(points, KIN, rig, q)
     depth = camera_points(points, KIN, q, rig.flange_to_left)[:, 2]
     analytic = total_jacobian(interaction_for(mode, rig, left, right, depth), KIN, q, rig.flange_to_left)
-    numeric = central_difference_jacobian(lambda x: feature_vector(*observe(points, KIN, rig, x), mode), q)
+    numeric = central_difference_jacobian(lambda x: stack_features(*observe(points, KIN, rig, x), mode), q)
     assert analytic.shape == (len(points) * (2 if mode == "mono" else 4), 4)
     assert np.abs(analytic - numeric).max() <= 1e-6 * np.abs(analytic).max()
