@@ -130,8 +130,6 @@ def run_trial(args: argparse.Namespace) -> dict:
 
     import rclpy
 
-    from ibvs_common.graph import wait_for_nodes, wait_until
-
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scenario = Path(args.scenario) if Path(args.scenario).is_file() else \
@@ -166,47 +164,9 @@ def run_trial(args: argparse.Namespace) -> dict:
         node = rclpy.create_node("ibvs_pick_place")
         try:
             monitor = Monitor(node)
-            missing = wait_for_nodes(node, pipeline.node_names, 60.0)
-            if missing:
-                raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
-            if not wait_until(node, lambda: monitor.features > 2 or bool(pipeline.dead()), 120.0):
-                raise RuntimeError("no features from the tracker")
-            from std_srvs.srv import SetBool
-
-            client = node.create_client(SetBool, "/ibvs/enable")
-            future = client.call_async(SetBool.Request(data=True))
-            if not wait_until(node, future.done, 30.0) or not future.result().success:
-                raise RuntimeError("the controller refused to start servoing")
-            enabled_at = monitor.sim_time
-            done = lambda: (monitor.state in ("IDLE:done",) or monitor.state.startswith("FAULT") or
-                            monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
-            wait_until(node, done, args.wall_timeout)
-            settle = monitor.sim_time
-            wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
-            converged_at = monitor.time_of("CONVERGED")
-            report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
-                       "final_state": monitor.state, "dead_nodes": pipeline.dead(),
-                       "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
-                       "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
-                       "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
-                       "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
-            kinematics = ScaraKinematics()
-            positions = np.array(monitor.positions)
-            report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
-                                                          (positions > kinematics.upper + 1e-4)))
-            if monitor.latencies:
-                report["latency_ms"] = {"median": 1e3 * float(np.median(monitor.latencies)),
-                                        "p99": 1e3 * float(np.percentile(monitor.latencies, 99)),
-                                        "samples": len(monitor.latencies)}
-            fixture = load_scenario(scenario).fixture
-            if monitor.target_pose is not None:
-                p = monitor.target_pose.pose.position
-                report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
-                report["placement_yaw_error_deg"] = abs(math.degrees(
-                    (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
-            report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0
-                                     and report.get("placement_error_mm", 1e9) <= args.tolerance_mm
-                                     and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
+            _run_task(args, node, monitor, pipeline, scenario, report)
+        except RuntimeError as exc:
+            report["error"] = str(exc)
         finally:
             node.destroy_node()
             rclpy.try_shutdown()
@@ -214,6 +174,56 @@ def run_trial(args: argparse.Namespace) -> dict:
     log.close()
     report["wall_time_s"] = time.monotonic() - started
     return report
+
+
+def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path,
+              report: dict) -> None:
+    """Enable the servo, watch the task to its end, fill in the report (RuntimeError if it cannot start)."""
+    from ibvs_common.graph import wait_for_nodes, wait_until
+
+    missing = wait_for_nodes(node, pipeline.node_names, 60.0)
+    if missing:
+        raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
+    if not wait_until(node, lambda: monitor.features > 2 or bool(pipeline.dead()), 120.0):
+        raise RuntimeError("no features from the tracker")
+    from std_srvs.srv import SetBool
+
+    client = node.create_client(SetBool, "/ibvs/enable")
+    if not wait_until(node, client.service_is_ready, 60.0):
+        raise RuntimeError("the controller's /ibvs/enable service did not appear")
+    future = client.call_async(SetBool.Request(data=True))
+    if not wait_until(node, future.done, 30.0) or not future.result().success:
+        raise RuntimeError("the controller refused to start servoing")
+    enabled_at = monitor.sim_time
+    done = lambda: (monitor.state in ("IDLE:done",) or monitor.state.startswith("FAULT") or
+                    monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
+    wait_until(node, done, args.wall_timeout)
+    settle = monitor.sim_time
+    wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
+    converged_at = monitor.time_of("CONVERGED")
+    report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
+               "final_state": monitor.state, "dead_nodes": pipeline.dead(),
+               "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
+               "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
+               "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
+               "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
+    kinematics = ScaraKinematics()
+    positions = np.array(monitor.positions)
+    report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
+                                                  (positions > kinematics.upper + 1e-4)))
+    if monitor.latencies:
+        report["latency_ms"] = {"median": 1e3 * float(np.median(monitor.latencies)),
+                                "p99": 1e3 * float(np.percentile(monitor.latencies, 99)),
+                                "samples": len(monitor.latencies)}
+    fixture = load_scenario(scenario).fixture
+    if monitor.target_pose is not None:
+        p = monitor.target_pose.pose.position
+        report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
+        report["placement_yaw_error_deg"] = abs(math.degrees(
+            (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
+    report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0
+                             and report.get("placement_error_mm", 1e9) <= args.tolerance_mm
+                             and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -241,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     convergence = report.get("convergence_time_s")
     latency = report.get("latency_ms", {})
     print(f"{report['mode']} IBVS pick and place ({report['scenario']}, {report['time_mode']}): "
-          f"{'SUCCESS' if report['success'] else 'FAILED'}")
+          f"{'SUCCESS' if report['success'] else 'FAILED'}" + (f" ({report['error']})" if "error" in report else ""))
     print(f"  states: {' -> '.join(report.get('states', []))}")
     print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
           f"on the fixture's marker {report['place_final_error_px']:.3f} px"

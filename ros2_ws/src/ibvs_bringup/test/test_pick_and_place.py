@@ -10,6 +10,7 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
     result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--small", "--renderer", "tiny",
                              "--timeout", "40", "--wall-timeout", "400", "--out", str(tmp_path)],
                             env=ros_env, capture_output=True, text=True, timeout=600)
+    assert (tmp_path / "report.json").is_file(), result.stdout + result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
     assert report["success"] and report["final_state"] == "IDLE:done"
