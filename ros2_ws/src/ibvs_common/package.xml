@@ -10,6 +10,8 @@
   <depend>rclpy</depend>
   <depend>rcl_interfaces</depend>
   <depend>diagnostic_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>scara_description</depend>
 
   <exec_depend>ament_index_python</exec_depend>
 

@@ -12,6 +12,7 @@
   <depend>rclpy</depend>
   <depend>sensor_msgs</depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-filterpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -25,8 +25,9 @@ from ibvs_common.feature_cloud import to_cloud
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.stereo_info import rectified_pair
 from ibvs_common.synchronizer import ExactTimeSynchronizer
-from scara_description.camera import PinholeCamera
+from scara_description.validation import IbvsInputError
 
 SIDES = ("left", "right")
 
@@ -110,10 +111,9 @@ class FeatureTrackerNode(Node):
             self._stats["size_mismatch"] += 1
             return
         left_info, right_info = self._infos["left"], self._infos["right"]
-        camera = PinholeCamera(left_info.p[0], left_info.p[5], left_info.p[2], left_info.p[6],
-                               left_info.width or views[0][0].shape[1], left_info.height or views[0][0].shape[0])
-        baseline = -right_info.p[3] / right_info.p[0]
-        if baseline <= 0.0:
+        try:
+            camera, baseline = rectified_pair(left_info, right_info, views[0][0].shape[1], views[0][0].shape[0])
+        except IbvsInputError:
             self._stats["no_baseline_in_camera_info"] += 1
             return
         left_px, right_px = (self._detect(grey, bgr) for grey, bgr in views)

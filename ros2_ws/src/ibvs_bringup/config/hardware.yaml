@@ -11,4 +11,5 @@ nodes:
                  '-p', 'right_calibration:=calib/right.yaml', '-p', 'extrinsics:=calib/extrinsics.yaml']}
   - {name: feature_tracker, package: feature_tracker, executable: feature_tracker_node,
      parameters: ['feature_tracker:config/feature_tracker.yaml']}
-  - {name: target_predictor, package: target_predictor, executable: target_predictor_node}
+  - {name: target_predictor, package: target_predictor, executable: target_predictor_node,
+     parameters: ['target_predictor:config/target_predictor.yaml']}

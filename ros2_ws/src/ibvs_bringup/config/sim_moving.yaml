@@ -1,8 +1,9 @@
-description: simulated pipeline, part moving on a line (prediction arrives with the predictor issue)
+description: simulated pipeline, part moving on a line, EKF prediction with the Eq. 30 feed-forward
 use_sim_time: true
 nodes:
   - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0,
-     parameters: ['ibvs_controller:config/ibvs_controller.yaml']}
+     parameters: ['ibvs_controller:config/ibvs_controller.yaml'],
+     arguments: ['-p', 'feedforward:=true']}
   - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node, stop_rank: 1,
      parameters: ['scara_driver_sim:config/scara_driver.yaml'],
      arguments: ['-p', 'scenario_file:=linear']}
@@ -10,4 +11,5 @@ nodes:
      parameters: ['stereo_camera:config/stereo_camera.yaml']}
   - {name: feature_tracker, package: feature_tracker, executable: feature_tracker_node,
      parameters: ['feature_tracker:config/feature_tracker.yaml']}
-  - {name: target_predictor, package: target_predictor, executable: target_predictor_node}
+  - {name: target_predictor, package: target_predictor, executable: target_predictor_node,
+     parameters: ['target_predictor:config/target_predictor.yaml']}

@@ -9,4 +9,5 @@ nodes:
      parameters: ['stereo_camera:config/stereo_camera.yaml']}
   - {name: feature_tracker, package: feature_tracker, executable: feature_tracker_node,
      parameters: ['feature_tracker:config/feature_tracker.yaml']}
-  - {name: target_predictor, package: target_predictor, executable: target_predictor_node}
+  - {name: target_predictor, package: target_predictor, executable: target_predictor_node,
+     parameters: ['target_predictor:config/target_predictor.yaml']}

@@ -1,4 +1,4 @@
-"""``ibvs_pick_place``: the simulated stereo-IBVS pick and place through the real node graph, with its report.
+"""``ibvs_pick_place``: the simulated stereo-IBVS pick and place (or tracking) through the real node graph.
 
 Generates the scenario's set-points (``sim_setpoint``: on the part, and on the fixture's marker), starts
 driver, stereo_camera, feature_tracker, target_predictor and ibvs_controller as separate processes (the
@@ -8,10 +8,17 @@ ends in the fixture within ``--tolerance-mm`` and ``--tolerance-deg`` (ground tr
 and no joint ever left its limits. Also measured: convergence time (sim s, from enable to CONVERGED),
 final feature error, and the image -> command latency across processes (wall time between the raw image
 and the command stamped with it, both received here). Exit code 0 on success.
+
+``--task track`` servoes on the (moving) part for ``--duration`` sim seconds without grasping and reports
+convergence time and tracking error (:mod:`ibvs_bringup.trial_metrics`) against the proportional lag
+``f v / (Z lambda)``; success: converged, no joint-limit violation. ``--estimator`` picks the target
+predictor's estimator; with one other than ``none`` the controller servoes on its prediction with the
+feed-forward of Eq. 30 (``--no-feedforward`` keeps it off); ``--integral-gain`` sets Eq. 31's mu.
 """
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 import json
 import math
 import sys
@@ -23,12 +30,14 @@ import numpy as np
 
 from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile
 from ibvs_bringup.sim_setpoint import scenario_setpoint
+from ibvs_bringup.trial_metrics import proportional_lag_px, tracking_figures
 from ibvs_common.files import write_atomically
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
 from ibvs_controller.setpoint import save_setpoint
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario
+from target_predictor.estimators import ESTIMATORS
 
 SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
 
@@ -42,7 +51,9 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     """The five nodes with this run's parameters."""
     driver = ["-p", f"scenario_file:={scenario}", "-p", f"time_mode:={args.time_mode}", "-p",
               f"renderer:={args.renderer}"]
-    controller = ["-p", f"mode:={args.mode}", "-p", "auto_grasp:=true", "-p", "enabled:=false"]
+    controller = ["-p", f"mode:={args.mode}", "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
+                  "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
+                  "-p", f"integral_gain:={args.integral_gain}"]
     target = load_scenario(scenario).part
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS pick and place, {args.time_mode}",
                    use_sim_time=True, nodes=(
@@ -53,7 +64,13 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
         NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",)),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
                  ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}")),
-        NodeSpec("target_predictor", "target_predictor", "target_predictor_node")))
+        NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
+                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}"))))
+
+
+def feedforward(args: argparse.Namespace) -> bool:
+    """Whether the controller servoes on the predictor's output (Eq. 30 feed-forward)."""
+    return args.estimator != "none" and args.feedforward
 
 
 class Monitor:
@@ -76,6 +93,12 @@ class Monitor:
         self.image_wall: dict[tuple[int, int], float] = {}
         self.latencies: list[float] = []
         self.features = 0
+        self.depths: list[float] = []
+        self.steps: list[tuple[float, float, float, float]] = []
+        self.limited: list[str] = []
+        self.step_joints: list[np.ndarray] = []
+        self.predictor_status: list[dict[str, str]] = []
+        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
         node.create_subscription(String, "/ibvs/status", self._on_status, 50)
         node.create_subscription(JointState, "/joint_states", self._on_joints, 50)
         node.create_subscription(PoseStamped, "/sim/target_pose", lambda m: setattr(self, "target_pose", m), 10)
@@ -96,6 +119,17 @@ class Monitor:
 
     def _on_step(self, msg) -> None:
         self.last_step = {kv.key: kv.value for kv in msg.status[0].values}
+        self.steps.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+                           float(self.last_step["max_point_error_px"]), float(self.last_step["mean_point_error_px"]),
+                           float(self.last_step["gain"])))
+        self.limited.append(self.last_step["limited_by"] + ":" + self.last_step["position_limited"])
+        self.step_joints.append(self.positions[-1] if self.positions else np.full(4, np.nan))
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if status.name.startswith("target_predictor"):
+                self.predictor_status.append({"t": f"{self.sim_time:.2f}", "message": status.message,
+                                              **{kv.key: kv.value for kv in status.values}})
 
     def _on_image(self, msg) -> None:
         self.image_wall[stamp_key(msg.header.stamp)] = time.monotonic()
@@ -105,8 +139,13 @@ class Monitor:
         if sent is not None:
             self.latencies.append(time.monotonic() - sent)
 
-    def _on_features(self, _msg) -> None:
+    def _on_features(self, msg) -> None:
+        from ibvs_common.feature_cloud import from_cloud
+
         self.features += 1
+        features = from_cloud(msg)
+        if features.valid.any():
+            self.depths.append(float(np.mean(features.points[features.valid, 2])))
 
     @property
     def state(self) -> str:
@@ -155,7 +194,9 @@ def run_trial(args: argparse.Namespace) -> dict:
     os.environ.update(env)
     profile = build_profile(args, scenario, controller_params)
     log = open(out / "nodes.log", "w")
-    report: dict = {"scenario": scenario.name, "mode": args.mode, "time_mode": args.time_mode, "success": False}
+    report: dict = {"scenario": scenario.name, "task": args.task, "mode": args.mode, "estimator": args.estimator,
+                    "feedforward": feedforward(args), "integral_gain": args.integral_gain,
+                    "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
     with Pipeline(profile, env, output=log) as pipeline:
         from rclpy.signals import SignalHandlerOptions
@@ -195,6 +236,9 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     if not wait_until(node, future.done, 30.0) or not future.result().success:
         raise RuntimeError("the controller refused to start servoing")
     enabled_at = monitor.sim_time
+    if args.task == "track":
+        _track(args, node, monitor, pipeline, scenario, enabled_at, report)
+        return
     done = lambda: (monitor.state in ("IDLE:done",) or monitor.state.startswith("FAULT") or
                     monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
     wait_until(node, done, args.wall_timeout)
@@ -226,11 +270,57 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                              and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
 
 
+def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path, enabled_at: float,
+           report: dict) -> None:
+    """Servo on the part for ``--duration`` sim seconds; convergence and tracking figures into ``report``."""
+    from ibvs_common.graph import wait_until
+
+    wait_until(node, lambda: monitor.sim_time - enabled_at > args.duration or monitor.state.startswith("FAULT")
+               or bool(pipeline.dead()), args.wall_timeout)
+    steps = np.array([s for s in monitor.steps if s[0] >= enabled_at]).reshape(-1, 4)
+    figures = tracking_figures(steps[:, 0] - enabled_at, steps[:, 1], steps[:, 2], args.converge_px)
+    spec = load_scenario(scenario)
+    depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
+    gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
+    kinematics = ScaraKinematics()
+    positions = np.array(monitor.positions)
+    report |= figures.as_dict() | {
+        "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
+        "dead_nodes": pipeline.dead(), "steps": len(steps), "part_speed_m_s": spec.path.speed,
+        "feature_depth_m": depth, "gain": gain,
+        "proportional_lag_px": proportional_lag_px(spec.camera.fx, spec.path.speed, depth, gain),
+        "joint_limit_violations": int(np.sum((positions < kinematics.lower - 1e-4) |
+                                             (positions > kinematics.upper + 1e-4))),
+        "predictor_status": monitor.predictor_status,
+        "limited_steps": dict(Counter(limit for limit in monitor.limited if not limit.startswith("none"))),
+        "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),
+                   "mean_point_error_px": steps[:, 2].round(3).tolist(),
+                   "joint_positions": np.array(monitor.step_joints[-len(steps):]).round(5).tolist() if len(steps) else []}}
+    report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
+                             and not pipeline.dead() and not monitor.state.startswith("FAULT"))
+
+
+def print_track(report: dict) -> None:
+    """The tracking figures on stdout."""
+    rms = report.get("tracking_rms_px")
+    print(f"  convergence {report.get('convergence_time_s')} s (band {report.get('band_px', float('nan')):.2f} px), "
+          f"tracking RMS {'n/a' if rms is None else f'{rms:.2f}'} px, max {report.get('tracking_max_px')} px; "
+          f"proportional lag f v/(Z lambda) = {report.get('proportional_lag_px', float('nan')):.1f} px "
+          f"(Z {report.get('feature_depth_m', float('nan')):.3f} m)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(prog="ibvs_pick_place", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="static_aruco", help="scenario name or YAML file")
     parser.add_argument("--mode", choices=("stereo", "mono"), default="stereo")
+    parser.add_argument("--task", choices=("pick_place", "track"), default="pick_place")
+    parser.add_argument("--estimator", choices=ESTIMATORS, default="none", help="the target predictor's estimator")
+    parser.add_argument("--no-feedforward", dest="feedforward", action="store_false",
+                        help="do not servo on the prediction (the estimator still runs)")
+    parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
+    parser.add_argument("--duration", type=float, default=15.0, help="track: sim seconds of servoing")
+    parser.add_argument("--converge-px", type=float, default=1.5, help="track: convergence threshold (px)")
     parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
@@ -250,9 +340,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_atomically(Path(args.out) / "report.json", json.dumps(report, indent=2))
     convergence = report.get("convergence_time_s")
     latency = report.get("latency_ms", {})
-    print(f"{report['mode']} IBVS pick and place ({report['scenario']}, {report['time_mode']}): "
+    print(f"{report['mode']} IBVS {report['task']} ({report['scenario']}, {report['time_mode']}, "
+          f"estimator {report['estimator']}): "
           f"{'SUCCESS' if report['success'] else 'FAILED'}" + (f" ({report['error']})" if "error" in report else ""))
     print(f"  states: {' -> '.join(report.get('states', []))}")
+    if report["task"] == "track":
+        print_track(report)
+        print(f"  wall time {report['wall_time_s']:.1f} s; report {Path(args.out) / 'report.json'}")
+        return 0 if report["success"] else 1
     print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
           f"on the fixture's marker {report['place_final_error_px']:.3f} px"
           if convergence is not None else "  did not converge")

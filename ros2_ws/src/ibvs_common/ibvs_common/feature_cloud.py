@@ -7,6 +7,12 @@ monocular reader can use a left-only feature), ``x, y, z`` (float32, metres, lef
 frame), ``quality`` (float32, reserved for a per-feature score; 1.0 when valid). Every feature of the
 target model is present, in model order, so a reader knows which are missing. ``height = 1``,
 ``is_dense = False`` when any feature is invalid.
+
+The target predictor's message (``/target/prediction``) has the same fields, holding the features
+*predicted* at the look-ahead time, followed by ``du_l, dv_l, du_r, dv_r`` (float32, px/s: the image
+velocity the target's own motion gives the feature, camera held still: the ``de/dt`` of Eq. 29-30) and
+``sigma`` (float32, m: the estimator's standard deviation of the feature's table position); there
+``quality`` is 1.0 for a tracked feature and 0.0 for one passed through untracked (velocity 0).
 """
 from __future__ import annotations
 
@@ -18,6 +24,8 @@ from std_msgs.msg import Header
 
 FEATURE_DTYPE = np.dtype([("id", "<i4"), ("valid", "<i4"), ("u_l", "<f4"), ("v_l", "<f4"), ("u_r", "<f4"),
                           ("v_r", "<f4"), ("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("quality", "<f4")])
+PREDICTION_DTYPE = np.dtype(FEATURE_DTYPE.descr + [("du_l", "<f4"), ("dv_l", "<f4"), ("du_r", "<f4"),
+                                                    ("dv_r", "<f4"), ("sigma", "<f4")])
 _DATATYPES = {"<i4": PointField.INT32, "<f4": PointField.FLOAT32}
 
 
@@ -42,32 +50,79 @@ class StereoFeatures:
         return cls(np.arange(count), np.zeros(count, bool), nan2.copy(), nan2.copy(), np.full((count, 3), np.nan))
 
 
-def to_cloud(features: StereoFeatures, header: Header) -> PointCloud2:
-    """Pack features into a PointCloud2 with the named fields."""
-    records = np.zeros(len(features.ids), dtype=FEATURE_DTYPE)
+@dataclass
+class TargetPrediction:
+    """The predictor's estimate: predicted features, their target-motion image velocity (px/s, Nx2 per
+    image), the table-position standard deviation (m) and which features are tracked."""
+
+    features: StereoFeatures
+    velocity_left: np.ndarray
+    velocity_right: np.ndarray
+    sigma: np.ndarray
+    tracked: np.ndarray
+
+
+def _records(features: StereoFeatures, dtype: np.dtype) -> np.ndarray:
+    records = np.zeros(len(features.ids), dtype=dtype)
     records["id"] = features.ids
     records["valid"] = features.valid.astype(np.int32)
     records["u_l"], records["v_l"] = features.left[:, 0], features.left[:, 1]
     records["u_r"], records["v_r"] = features.right[:, 0], features.right[:, 1]
     records["x"], records["y"], records["z"] = features.points.T
     records["quality"] = np.where(features.valid, 1.0, 0.0)
-    fields = [PointField(name=name, offset=FEATURE_DTYPE.fields[name][1], datatype=_DATATYPES[FEATURE_DTYPE.fields[name][0].str],
-                         count=1) for name in FEATURE_DTYPE.names]
+    return records
+
+
+def _pack(records: np.ndarray, header: Header, dense: bool) -> PointCloud2:
+    dtype = records.dtype
+    fields = [PointField(name=name, offset=dtype.fields[name][1], datatype=_DATATYPES[dtype.fields[name][0].str],
+                         count=1) for name in dtype.names]
     return PointCloud2(header=header, height=1, width=len(records), fields=fields, is_bigendian=False,
-                       point_step=FEATURE_DTYPE.itemsize, row_step=FEATURE_DTYPE.itemsize * len(records),
-                       data=records.tobytes(), is_dense=bool(features.valid.all()))
+                       point_step=dtype.itemsize, row_step=dtype.itemsize * len(records), data=records.tobytes(),
+                       is_dense=dense)
 
 
-def from_cloud(msg: PointCloud2) -> StereoFeatures:
-    """Unpack a feature cloud; raises :class:`FeatureCloudError` on a cloud of another layout."""
+def _unpack(msg: PointCloud2, dtype: np.dtype, what: str) -> np.ndarray:
     names = [f.name for f in msg.fields]
-    if names != list(FEATURE_DTYPE.names) or msg.point_step != FEATURE_DTYPE.itemsize or msg.is_bigendian:
-        raise FeatureCloudError(f"not a feature cloud: fields {names}, point_step {msg.point_step}")
+    if names != list(dtype.names) or msg.point_step != dtype.itemsize or msg.is_bigendian:
+        raise FeatureCloudError(f"not a {what}: fields {names}, point_step {msg.point_step}")
     count = msg.width * msg.height
-    if len(msg.data) != count * FEATURE_DTYPE.itemsize:
-        raise FeatureCloudError(f"feature cloud of {count} points carries {len(msg.data)} bytes")
-    records = np.frombuffer(bytes(msg.data), dtype=FEATURE_DTYPE, count=count)
+    if len(msg.data) != count * dtype.itemsize:
+        raise FeatureCloudError(f"{what} of {count} points carries {len(msg.data)} bytes")
+    return np.frombuffer(bytes(msg.data), dtype=dtype, count=count)
+
+
+def _features(records: np.ndarray) -> StereoFeatures:
     return StereoFeatures(ids=records["id"].astype(int), valid=records["valid"] == 1,
                           left=np.column_stack([records["u_l"], records["v_l"]]).astype(float),
                           right=np.column_stack([records["u_r"], records["v_r"]]).astype(float),
                           points=np.column_stack([records["x"], records["y"], records["z"]]).astype(float))
+
+
+def to_cloud(features: StereoFeatures, header: Header) -> PointCloud2:
+    """Pack features into a PointCloud2 with the named fields."""
+    return _pack(_records(features, FEATURE_DTYPE), header, bool(features.valid.all()))
+
+
+def from_cloud(msg: PointCloud2) -> StereoFeatures:
+    """Unpack a feature cloud; raises :class:`FeatureCloudError` on a cloud of another layout."""
+    return _features(_unpack(msg, FEATURE_DTYPE, "feature cloud"))
+
+
+def to_prediction_cloud(prediction: TargetPrediction, header: Header) -> PointCloud2:
+    """Pack the predictor's estimate into a PointCloud2 (the feature fields, then velocity and sigma)."""
+    records = _records(prediction.features, PREDICTION_DTYPE)
+    records["quality"] = np.where(prediction.tracked, 1.0, 0.0)
+    records["du_l"], records["dv_l"] = prediction.velocity_left.T
+    records["du_r"], records["dv_r"] = prediction.velocity_right.T
+    records["sigma"] = prediction.sigma
+    return _pack(records, header, bool(prediction.features.valid.all()))
+
+
+def from_prediction_cloud(msg: PointCloud2) -> TargetPrediction:
+    """Unpack a prediction cloud; raises :class:`FeatureCloudError` on a cloud of another layout."""
+    records = _unpack(msg, PREDICTION_DTYPE, "prediction cloud")
+    return TargetPrediction(features=_features(records),
+                            velocity_left=np.column_stack([records["du_l"], records["dv_l"]]).astype(float),
+                            velocity_right=np.column_stack([records["du_r"], records["dv_r"]]).astype(float),
+                            sigma=records["sigma"].astype(float), tracked=records["quality"] == 1.0)

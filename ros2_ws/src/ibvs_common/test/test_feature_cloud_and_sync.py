@@ -47,3 +47,28 @@ def test_synchronizer_pairs_by_identical_stamps_and_drops_incomplete_sets():
     sync.add("right", image(2))
     assert len(pairs) == 1 and pairs[0][0].header.stamp.sec == 2
     assert sync.dropped == 1
+
+
+def test_prediction_cloud_round_trip_carries_velocity_sigma_and_tracking():
+    from ibvs_common.feature_cloud import TargetPrediction, from_prediction_cloud, to_prediction_cloud
+
+    features = StereoFeatures.empty(3)
+    features.valid[:2] = True
+    features.left[:2] = [[100.0, 120.0], [140.0, 125.0]]
+    features.right[:2] = [[60.0, 120.0], [101.0, 125.0]]
+    features.points[:2] = [[0.01, 0.02, 0.2], [0.03, 0.02, 0.21]]
+    prediction = TargetPrediction(features, np.array([[3.0, -4.0], [1.0, 2.0], [0.0, 0.0]]),
+                                  np.array([[3.5, -4.0], [1.5, 2.0], [0.0, 0.0]]), np.array([0.001, 0.002, np.nan]),
+                                  np.array([True, False, False]))
+    msg = to_prediction_cloud(prediction, Header(frame_id="left_camera_optical_frame"))
+    assert [f.name for f in msg.fields][-5:] == ["du_l", "dv_l", "du_r", "dv_r", "sigma"]
+    back = from_prediction_cloud(msg)
+    np.testing.assert_allclose(back.velocity_left, prediction.velocity_left)
+    np.testing.assert_allclose(back.velocity_right[1], [1.5, 2.0])
+    np.testing.assert_array_equal(back.tracked, [True, False, False])
+    np.testing.assert_allclose(back.sigma[:2], [0.001, 0.002], rtol=1e-6)
+    np.testing.assert_allclose(back.features.left[:2], features.left[:2])
+    with pytest.raises(FeatureCloudError):
+        from_cloud(msg)
+    with pytest.raises(FeatureCloudError):
+        from_prediction_cloud(to_cloud(features, Header()))

@@ -10,6 +10,9 @@ ibvs_controller:
     gain_at_infinity: 0.4        # c
     gain_slope: 0.02             # b (1/px)
     damping: 0.0                 # damped least squares of J_T
+    feedforward: false           # servo on /target/prediction: predicted features and their de/dt (Eq. 30)
+    integral_gain: 0.0           # mu of the integral term, Eq. 31 (1/s^2); 0 = off
+    integral_limit: 60.0         # anti-windup clamp of the integral term (px/s)
     target_model: aruco          # the tracker's target model (recorded in set-points)
     setpoint_file: ""            # loaded at start-up; /ibvs/teach_setpoint saves to it
     enabled: false               # servo from start-up (needs a set-point)

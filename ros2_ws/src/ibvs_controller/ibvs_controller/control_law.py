@@ -114,3 +114,38 @@ class IbvsControlLaw:
             if held.all():
                 break
         return np.clip(velocity, lower, upper), held
+
+
+class ErrorIntegral:
+    """The integral term of Eq. 31, ``mu * sum_i e_i dt_i`` (px/s), with anti-windup.
+
+    The paper's sum has no ``dt``; weighting by the period makes ``mu`` (1/s^2) independent of the frame
+    rate. Anti-windup: nothing is added while the last command was clamped by a limit (conditional
+    integration), each component is clamped to ``+-limit`` px/s, and the sum restarts when the error
+    vector changes size (another mode or target) or the servo stops.
+    """
+
+    def __init__(self, gain: float, limit: float) -> None:
+        if not np.isfinite(gain) or gain < 0.0 or not np.isfinite(limit) or limit <= 0.0:
+            raise ControlLawError(f"integral gain must be >= 0 and its limit > 0, got {gain}, {limit}")
+        self.gain, self.limit = gain, limit
+        self._sum: np.ndarray | None = None
+
+    def term(self, size: int) -> np.ndarray | None:
+        """The term for an error of ``size`` components (None when off or restarting)."""
+        if self.gain == 0.0 or self._sum is None or self._sum.size != size:
+            return None
+        return np.clip(self.gain * self._sum, -self.limit, self.limit)
+
+    def add(self, error: np.ndarray, period: float, limited: bool) -> None:
+        """Fold in this step's error unless the command was limited."""
+        if self.gain == 0.0:
+            return
+        if self._sum is None or self._sum.size != error.size:
+            self._sum = np.zeros(error.size)
+        if not limited:
+            self._sum = np.clip(self._sum + error * period, -self.limit / self.gain, self.limit / self.gain)
+
+    def reset(self) -> None:
+        """Forget the sum."""
+        self._sum = None

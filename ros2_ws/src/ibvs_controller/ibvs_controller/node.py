@@ -1,7 +1,10 @@
 """rclpy face of the IBVS controller: matched features in, stamped joint velocity commands out.
 
-Answers every ``/features/stereo`` message while enabled, with a command stamped with that message's
-(= the image's) stamp: the servo law while SERVOING, joint-space moves in GRASP / PLACE, zero otherwise.
+Answers every ``/features/stereo`` message (or, with ``feedforward`` on, every ``/target/prediction``
+message of the target predictor) while enabled, with a command stamped with that message's (= the
+image's) stamp: the servo law while SERVOING, joint-space moves in GRASP / PLACE, zero otherwise. With
+``feedforward`` the law uses the predicted features and subtracts their target-motion velocity (Eq. 30);
+``integral_gain`` > 0 adds the integral term of Eq. 31 with anti-windup. Both switch at run time.
 Reports each step on ``/ibvs/step`` (DiagnosticArray: error norm, condition number, command, limit),
 the state on ``/ibvs/status`` (std_msgs/String) and a summary on ``/diagnostics``.
 """
@@ -23,16 +26,16 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.feature_cloud import FeatureCloudError, from_cloud
+from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.stereo_info import declare_rig, flange_to_rectified_left, rectified_pair
+from ibvs_controller.control_law import ErrorIntegral
+from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, features_usable, servo_step
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
 from ibvs_controller.task import Task, TaskSettings
-from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
-from scara_description.stereo_rig import StereoRig, default_mount
-from scara_description.transforms import homogeneous
 from scara_description.validation import IbvsInputError
 
 SWITCH_SETTLE_S = 0.1
@@ -62,6 +65,13 @@ class IbvsControllerNode(Node):
         declare(self, "gain_at_infinity", 0.4, "adaptive gain far from the goal (c)", minimum=0.01, maximum=10.0)
         declare(self, "gain_slope", 0.02, "adaptive gain decay b (1/px)", minimum=0.0, maximum=1.0)
         declare(self, "damping", 0.0, "damping of the pseudo-inverse", minimum=0.0, maximum=1000.0)
+        self.feedforward = declare(self, "feedforward", False, "servo on /target/prediction with its de/dt "
+                                   "feed-forward (Eq. 30) instead of /features/stereo")
+        self.integral = ErrorIntegral(
+            declare(self, "integral_gain", 0.0, "mu of the integral term, Eq. 31 (1/s^2); 0 = off", minimum=0.0,
+                    maximum=20.0),
+            declare(self, "integral_limit", 60.0, "anti-windup clamp of the integral term (px/s)", minimum=0.1,
+                    maximum=1000.0))
         self.servo = self._servo_settings()
         self.setpoint_path = declare(self, "setpoint_file", "", "set-point YAML loaded at start-up and taught to")
         self.task = Task(TaskSettings(
@@ -73,13 +83,7 @@ class IbvsControllerNode(Node):
             grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
                                        "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture"))))
-        offset = declare(self, "rig_offset", list(default_mount()[:3, 3]), "rig centre in the flange frame (m)",
-                         read_only=True)
-        self.rig = StereoRig(baseline=declare(self, "rig_baseline", 0.06, "nominal baseline (m)", minimum=0.01,
-                                              maximum=1.0, read_only=True),
-                             verge_angle=declare(self, "rig_verge_angle", 0.0, "toe-in angle (rad)", minimum=0.0,
-                                                 maximum=1.0, read_only=True),
-                             flange_to_rig=homogeneous(np.eye(3), np.array(offset, dtype=float)))
+        self.rig = declare_rig(self)
         self.target_model = declare(self, "target_model", "aruco", "the tracker's target model (set-points record it)",
                                     read_only=True)
         self.setpoint: SetPoint | None = None
@@ -108,6 +112,7 @@ class IbvsControllerNode(Node):
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
         self.last_step: dict[str, str] = {}
         self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+        self.create_subscription(PointCloud2, "/target/prediction", self._on_prediction, 10)
         self.create_subscription(JointState, "/joint_states", self._on_joints, 10)
         for side in ("left", "right"):
             self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
@@ -126,6 +131,12 @@ class IbvsControllerNode(Node):
         return ServoSettings(**{name: self.get_parameter(name).value for name in SERVO_PARAMETERS})
 
     def _on_parameters(self, parameters) -> SetParametersResult:
+        named = {p.name: p.value for p in parameters}
+        if "feedforward" in named:
+            self.feedforward = bool(named["feedforward"])
+        if {"integral_gain", "integral_limit"} & set(named):
+            self.integral = ErrorIntegral(named.get("integral_gain", self.integral.gain),
+                                          named.get("integral_limit", self.integral.limit))
         changed = {p.name: p.value for p in parameters if p.name in SERVO_PARAMETERS}
         if not changed:
             return SetParametersResult(successful=True)
@@ -144,25 +155,26 @@ class IbvsControllerNode(Node):
             self.counters["faults"] += 1
             self.counters["last_fault"] = f"joint_states without the joints {self.kinematics.joint_names}"
 
-    def _flange_to_camera(self) -> np.ndarray:
-        rotation = np.array(self.infos["left"].r).reshape(3, 3)
-        return self.rig.flange_to_left @ homogeneous(rotation.T, np.zeros(3))
-
-    def _rectified_camera(self) -> tuple[PinholeCamera, float]:
-        left, right = self.infos["left"], self.infos["right"]
-        return (PinholeCamera(left.p[0], left.p[5], left.p[2], left.p[6], left.width, left.height),
-                -right.p[3] / right.p[0])
-
     def _on_features(self, msg: PointCloud2) -> None:
+        if not self.feedforward:
+            self._answer(msg, from_cloud)
+
+    def _on_prediction(self, msg: PointCloud2) -> None:
+        if self.feedforward:
+            self._answer(msg, from_prediction_cloud)
+
+    def _answer(self, msg: PointCloud2, unpack) -> None:
         stamp = msg.header.stamp
         now = stamp.sec + stamp.nanosec * 1e-9
         period = 1.0 / 30.0 if self.last_stamp is None or now <= self.last_stamp else now - self.last_stamp
         self.last_stamp = now
         velocity = np.zeros(4)
         try:
-            features = from_cloud(msg)
+            received = unpack(msg)
+            prediction = received if isinstance(received, TargetPrediction) else None
+            features = received.features if prediction is not None else received
             self.last_features = features
-            velocity = self._decide(features, now, min(period, 0.2), stamp)
+            velocity = self._decide(features, now, min(period, 0.2), stamp, prediction)
         except (FeatureCloudError, IbvsInputError) as exc:
             self.counters["faults"] += 1
             self.counters["last_fault"] = str(exc)
@@ -172,8 +184,10 @@ class IbvsControllerNode(Node):
         self._publish_command(velocity, stamp)
         self._status_pub.publish(String(data=self.task.state + (f":{self.task.phase}" if self.task.phase else "")))
 
-    def _decide(self, features, now: float, period: float, stamp) -> np.ndarray:
+    def _decide(self, features, now: float, period: float, stamp, prediction: TargetPrediction | None) -> np.ndarray:
         task = self.task
+        if task.state not in ("SERVOING", "CONVERGED") and (task.state, task.phase) != ("PLACE", "servo"):
+            self.integral.reset()
         if task.state == "IDLE" and self._switched_at is not None:
             return self._task_motion(now)
         if task.state in ("IDLE", "FAULT") or self.q is None or set(self.infos) != {"left", "right"}:
@@ -197,9 +211,14 @@ class IbvsControllerNode(Node):
             if task.state == "CONVERGED" and task.settings.auto_grasp:
                 task.begin_grasp(self.q, self.kinematics)
                 return np.zeros(4)
-            camera, baseline = self._rectified_camera()
+            camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
+            feed_forward = None if prediction is None else \
+                stack_features(prediction.velocity_left, prediction.velocity_right, self.servo.mode)
+            size = stack_features(features.left, features.right, self.servo.mode).size
             step = servo_step(features, setpoint, self.q, self.servo, self.kinematics, camera, baseline,
-                              self._flange_to_camera(), period)
+                              flange_to_rectified_left(self.rig, self.infos["left"]), period,
+                              target_feature_velocity=feed_forward, integral_term=self.integral.term(size))
+            self.integral.add(step.error, period, step.command.limited_by != "none")
             self.counters["steps"] += 1
             if task.on_servo_error(step.max_point_error_px, now):
                 if placing:
@@ -258,10 +277,12 @@ class IbvsControllerNode(Node):
     def _report_step(self, step, stamp) -> None:
         command = step.command
         self.last_step = {"error_norm_px": f"{command.error_norm:.3f}", "max_point_error_px":
-                          f"{step.max_point_error_px:.3f}", "condition_number": f"{command.condition_number:.2f}",
+                          f"{step.max_point_error_px:.3f}", "mean_point_error_px": f"{step.mean_point_error_px:.3f}",
+                          "condition_number": f"{command.condition_number:.2f}",
                           "gain": f"{step.gain:.3f}", "qdot": " ".join(f"{v:.5f}" for v in command.velocity),
                           "limited_by": command.limited_by, "velocity_scale": f"{command.velocity_scale:.3f}",
-                          "position_limited": ",".join(command.position_limited)}
+                          "position_limited": ",".join(command.position_limited),
+                          "feedforward": str(self.feedforward).lower(), "integral_gain": f"{self.integral.gain:g}"}
         status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state,
                                   values=[KeyValue(key=k, value=v) for k, v in self.last_step.items()])
         array = DiagnosticArray(status=[status])

@@ -61,6 +61,7 @@ class ServoStep:
     command: JointCommand
     error: np.ndarray
     max_point_error_px: float
+    mean_point_error_px: float
     gain: float
 
 
@@ -74,8 +75,10 @@ def features_usable(features: StereoFeatures, settings: ServoSettings) -> np.nda
 
 def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, settings: ServoSettings,
                kinematics: ScaraKinematics, camera: PinholeCamera, baseline: float, flange_to_camera: np.ndarray,
-               period: float, target_feature_velocity: np.ndarray | None = None) -> ServoStep:
-    """Joint velocities for the current features (raises IbvsInputError when one is not usable)."""
+               period: float, target_feature_velocity: np.ndarray | None = None,
+               integral_term: np.ndarray | None = None) -> ServoStep:
+    """Joint velocities for the current features (raises IbvsInputError when one is not usable);
+    ``target_feature_velocity`` (Eq. 30) and ``integral_term`` (Eq. 31) are in the layout of ``error``."""
     if len(features.ids) != setpoint.count:
         raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
     usable = features_usable(features, settings)
@@ -97,5 +100,7 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
     gain = settings.gain_for(float(np.linalg.norm(error)))
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)
-    command = law.joint_velocity(jacobian, error, q, period, target_feature_velocity=target_feature_velocity)
-    return ServoStep(command=command, error=error, max_point_error_px=float(point_errors.max()), gain=gain)
+    command = law.joint_velocity(jacobian, error, q, period, target_feature_velocity=target_feature_velocity,
+                                 integral_term=integral_term)
+    return ServoStep(command=command, error=error, max_point_error_px=float(point_errors.max()),
+                     mean_point_error_px=float(point_errors.mean()), gain=gain)

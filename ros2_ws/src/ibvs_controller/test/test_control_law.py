@@ -115,3 +115,39 @@ def test_bad_inputs_raise_control_law_error(kwargs):
 def test_bad_gain_is_refused():
     with pytest.raises(ControlLawError):
         IbvsControlLaw(LIMITS, gain=0.0)
+
+
+def test_the_integral_term_removes_the_lag_of_a_constant_target_velocity():
+    from ibvs_controller.control_law import ErrorIntegral
+
+    def steady_error(integral, gain=0.8, drift=np.array([20.0, -10.0]), period=1 / 30, seconds=30.0):
+        error = np.zeros(2)
+        for _ in range(int(seconds / period)):
+            term = integral.term(2)
+            error_rate = -gain * error - (0.0 if term is None else term) + drift
+            integral.add(error, period, limited=False)
+            error = error + error_rate * period
+        return error
+
+    np.testing.assert_allclose(steady_error(ErrorIntegral(0.0, 60.0)), [25.0, -12.5], rtol=1e-3)
+    assert np.abs(steady_error(ErrorIntegral(0.5, 60.0))).max() < 0.05
+
+
+def test_the_integral_term_does_not_wind_up():
+    from ibvs_controller.control_law import ErrorIntegral
+
+    integral = ErrorIntegral(2.0, 5.0)
+    assert integral.term(2) is None
+    for _ in range(100):
+        integral.add(np.array([100.0, -100.0]), 0.1, limited=False)
+    np.testing.assert_allclose(integral.term(2), [5.0, -5.0])
+    integral.add(np.array([-1.0, 1.0]), 0.1, limited=False)
+    assert integral.term(2)[0] < 5.0, "the clamped sum comes back at once"
+    before = integral.term(2).copy()
+    integral.add(np.array([100.0, 100.0]), 0.1, limited=True)
+    np.testing.assert_allclose(integral.term(2), before)
+    assert integral.term(3) is None
+    integral.reset()
+    assert integral.term(2) is None
+    with pytest.raises(ControlLawError):
+        ErrorIntegral(-1.0, 5.0)

@@ -6,7 +6,8 @@ frame (metres, radians). Path types:
 
 - ``static``: stays at ``start``;
 - ``linear``: from ``start`` along ``direction`` (rad) at ``speed`` (m/s), back and forth over ``length``;
-- ``circular``: on a circle of ``radius`` around ``centre`` at ``speed``, the part turning with the path;
+- ``circular``: on a circle of ``radius`` around ``centre`` at ``speed``, the part turning with the path
+  unless ``turn_with_path`` is false (a SCARA's wrist cannot follow many turns);
 - ``figure_eight``: a Lissajous 1:2 figure of half-size ``radius`` around ``centre`` at mean ``speed``;
 - ``conveyor``: along ``direction`` at ``speed`` from ``start``, restarting after ``length``;
 - ``random_walk``: seeded, smooth (an Ornstein-Uhlenbeck velocity of scale ``speed``), kept in ``bounds``.
@@ -48,6 +49,7 @@ class PathSpec:
     centre: tuple[float, float] = (0.268, 0.223)
     bounds: tuple[float, float, float, float] = (0.22, 0.18, 0.30, 0.26)
     yaw_rate: float = 0.0
+    turn_with_path: bool = True
 
 
 @dataclass(frozen=True)
@@ -101,8 +103,11 @@ def _build(cls: type, data: Any, where: str) -> Any:
                 value = tuple(float(v) for v in value)
                 if len(value) != len(default):
                     raise ValueError(f"expected {len(default)} numbers")
-            elif isinstance(default, bool) or isinstance(default, str):
-                value = type(default)(value)
+            elif isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise ValueError("expected true or false")
+            elif isinstance(default, str):
+                value = str(value)
             elif isinstance(default, int):
                 value = int(value)
             else:
@@ -173,7 +178,8 @@ class PartTrajectory:
         if p.type == "circular":
             angle = p.speed * t / p.radius
             phase = math.atan2(y0 - cy, x0 - cx)
-            return cx + p.radius * math.cos(phase + angle), cy + p.radius * math.sin(phase + angle), yaw + angle
+            turn = angle if p.turn_with_path else 0.0
+            return cx + p.radius * math.cos(phase + angle), cy + p.radius * math.sin(phase + angle), yaw + turn
         if p.type == "figure_eight":
             omega = p.speed / (p.radius * FIGURE_EIGHT_MEAN_SPEED)
             return cx + p.radius * math.sin(omega * t), cy + 0.5 * p.radius * math.sin(2.0 * omega * t), yaw

@@ -7,8 +7,9 @@ predicts its position and velocity at any later time. On the table the part's ow
 in the image (the image motion is target motion plus the motion the camera's twist causes, Eq. 32).
 
 Common behaviour: predictions through gaps follow the stamps; a measurement whose innovation fails the
-gate is rejected (an outlier) and counted; after ``loss_timeout`` seconds without an accepted measurement
-the estimator resets. filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
+gate is rejected (an outlier) and counted; ``max_rejections`` rejections in a row are a manoeuvre the
+model cannot follow (a reversal, a part put down elsewhere), and the track restarts from the latest
+measurement; after ``loss_timeout`` seconds without an accepted measurement the estimator resets. filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ class EstimatorSettings:
     gate: float = CHI2_2DOF_997
     loss_timeout: float = 0.5
     forgetting: float = 0.8
+    max_rejections: int = 3
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,7 @@ class _Base:
         self.settings = settings
         self.resets = 0
         self.rejected = 0
+        self.consecutive_rejections = 0
         self.last_time: float | None = None
         self.last_accepted: float | None = None
 
@@ -64,6 +67,7 @@ class _Base:
         """Forget the track (the next measurement starts a new one)."""
         self.resets += 1
         self.last_time = self.last_accepted = None
+        self.consecutive_rejections = 0
         self._reset()
 
     def update(self, t: float, measurement: np.ndarray) -> Update:
@@ -81,8 +85,14 @@ class _Base:
         self.last_time = t
         if update.accepted:
             self.last_accepted = t
-        else:
-            self.rejected += 1
+            self.consecutive_rejections = 0
+            return update
+        self.rejected += 1
+        self.consecutive_rejections += 1
+        if self.consecutive_rejections >= self.settings.max_rejections:
+            self.reset()
+            self._start(t, z)
+            self.last_time = self.last_accepted = t
         return update
 
     def predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -90,6 +100,12 @@ class _Base:
         if not self.initialized:
             raise IbvsInputError("no measurement yet")
         return self._predict(max(t, self.last_time))
+
+    def position_std(self) -> float:
+        """Standard deviation (m) of the estimated position, per axis, after the last update."""
+        if not self.initialized:
+            raise IbvsInputError("no measurement yet")
+        return float(np.sqrt(max(self._position_variance(), 0.0)))
 
 
 class NoPrediction(_Base):
@@ -108,6 +124,9 @@ class NoPrediction(_Base):
 
     def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return self._position.copy(), np.zeros(2)
+
+    def _position_variance(self) -> float:
+        return self.settings.measurement_std ** 2
 
 
 class ConstantVelocityKalman(_Base):
@@ -149,6 +168,9 @@ class ConstantVelocityKalman(_Base):
         f, _ = self._transition(t - self.last_time)
         state = (f @ self._filter.x).ravel()
         return state[:2], state[2:]
+
+    def _position_variance(self) -> float:
+        return 0.5 * float(np.trace(self._filter.P[:2, :2]))
 
 
 def ctrv_step(state: np.ndarray, dt: float) -> np.ndarray:
@@ -262,6 +284,11 @@ class CtrvExtendedKalman(_Base):
         heading, speed = state[2], state[3]
         return state[:2], speed * np.array([np.cos(heading), np.sin(heading)])
 
+    def _position_variance(self) -> float:
+        if self._filter is None:
+            return self.settings.measurement_std ** 2
+        return 0.5 * float(np.trace(self._filter.P[:2, :2]))
+
 
 class RecursiveLeastSquares(_Base):
     """Exponentially weighted least squares of a local constant-velocity model ``p(t) = a + b (t - t0)``.
@@ -306,6 +333,10 @@ class RecursiveLeastSquares(_Base):
     def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         phi = np.array([1.0, t - self._origin])
         return phi @ self._theta, self._theta[1].copy()
+
+    def _position_variance(self) -> float:
+        phi = np.array([1.0, self.last_time - self._origin])
+        return self._residual_var * float(phi @ self._p @ phi)
 
 
 def make_estimator(name: str, settings: EstimatorSettings | None = None) -> _Base:

@@ -1,12 +1,178 @@
-"""rclpy entry point of the target_predictor node (a placeholder until its issue implements it)."""
+"""rclpy face of the target predictor: matched features and joint states in, predicted features out.
+
+Subscribes ``/features/stereo``, ``/joint_states`` and the rectified camera_info; publishes
+``/target/prediction`` (the prediction cloud of :mod:`ibvs_common.feature_cloud`: features predicted at
+the look-ahead time with their target-motion image velocity ``de/dt`` and position sigma), stamped with
+the image's stamp (so in lockstep the controller's answer still names the frame), and its health on
+``/diagnostics`` (estimator, innovation, NIS, rejected outliers, resets, look-ahead, compute time).
+The estimator and its noise settings change at run time (the tracks restart).
+"""
 from __future__ import annotations
 
+import time
+from collections import Counter
 from typing import Sequence
 
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
+
+from ibvs_common.diagnostics import DiagnosticsPublisher
+from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, to_prediction_cloud
 from ibvs_common.node_runner import run_node
-from ibvs_common.placeholder import PlaceholderNode
+from ibvs_common.parameters import declare
+from ibvs_common.stereo_info import declare_rig, flange_to_rectified_left, rectified_pair
+from scara_description.kinematics import ScaraKinematics
+from scara_description.validation import IbvsInputError
+from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
+from target_predictor.table_tracker import JointHistory, TableTracker
+
+LATENCY_SMOOTHING = 0.05
+MAX_LATENCY_S = 1.0
+ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
+                        "forgetting", "max_rejections")
+
+
+def stamp_seconds(stamp) -> float:
+    """A builtin_interfaces/Time in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+class TargetPredictorNode(Node):
+    """KF / EKF / RLS prediction of the target's features, ego-motion removed through forward kinematics."""
+
+    def __init__(self) -> None:
+        super().__init__("target_predictor")
+        self.kinematics = ScaraKinematics()
+        self.rig = declare_rig(self)
+        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf or rls (changeable at run time)",
+                                 choices=ESTIMATORS)
+        self.lookahead = declare(self, "lookahead_s", -1.0, "prediction horizon after the image stamp (s); "
+                                 "< 0: the measured pipeline latency", minimum=-1.0, maximum=1.0)
+        defaults = EstimatorSettings()
+        declare(self, "measurement_std", defaults.measurement_std, "table-position noise of a feature (m)",
+                minimum=1e-6, maximum=0.1)
+        declare(self, "acceleration_std", defaults.acceleration_std, "white-noise acceleration (m/s^2)",
+                minimum=1e-6, maximum=10.0)
+        declare(self, "turn_acceleration_std", defaults.turn_acceleration_std, "EKF turn-rate noise (rad/s^2)",
+                minimum=1e-6, maximum=100.0)
+        declare(self, "gate", CHI2_2DOF_997, "NIS above which a measurement is an outlier", minimum=1.0,
+                maximum=1e6)
+        declare(self, "loss_timeout", defaults.loss_timeout, "seconds without a measurement before a track resets",
+                minimum=0.01, maximum=10.0)
+        declare(self, "forgetting", defaults.forgetting, "RLS forgetting factor per sample", minimum=0.5,
+                maximum=1.0)
+        declare(self, "max_rejections", defaults.max_rejections, "outliers in a row after which a track restarts",
+                minimum=1, maximum=1000)
+        self.settings = self._estimator_settings({})
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.tracker: TableTracker | None = None
+        self.history = JointHistory()
+        self.infos: dict[str, CameraInfo] = {}
+        self.latency = 0.0
+        self.counters: Counter = Counter()
+        self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
+        self._compute_times: list[float] = []
+        self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+        self.create_subscription(JointState, "/joint_states", self._on_joints, 50)
+        for side in ("left", "right"):
+            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
+                                     lambda m, s=side: self.infos.__setitem__(s, m), qos_profile_sensor_data)
+        self._prediction_pub = self.create_publisher(PointCloud2, "/target/prediction", 10)
+        self._diagnostics = DiagnosticsPublisher(self, "prediction")
+        self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _estimator_settings(self, changed: dict) -> EstimatorSettings:
+        return EstimatorSettings(**{name: changed.get(name, self.get_parameter(name).value)
+                                    for name in ESTIMATOR_PARAMETERS})
+
+    def _on_parameters(self, parameters) -> SetParametersResult:
+        changed = {p.name: p.value for p in parameters}
+        if "estimator" in changed and changed["estimator"] not in ESTIMATORS:
+            return SetParametersResult(successful=False, reason=f"estimator must be one of {ESTIMATORS}")
+        if "lookahead_s" in changed:
+            self.lookahead = float(changed["lookahead_s"])
+        if "estimator" in changed or set(changed) & set(ESTIMATOR_PARAMETERS):
+            self.estimator = changed.get("estimator", self.estimator)
+            self.settings = self._estimator_settings(changed)
+            if self.tracker is not None:
+                self.tracker.configure(self.estimator, self.settings)
+        return SetParametersResult(successful=True)
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
+            velocity = [msg.velocity[i] for i in order] if len(msg.velocity) == len(msg.name) else [0.0] * 4
+            self.history.add(stamp_seconds(msg.header.stamp), [msg.position[i] for i in order], velocity)
+        except (ValueError, IndexError):
+            self.counters["bad_joint_states"] += 1
+
+    def _camera_pose(self, q: np.ndarray) -> np.ndarray:
+        return self.kinematics.forward(q) @ flange_to_rectified_left(self.rig, self.infos["left"])
+
+    def _on_features(self, msg: PointCloud2) -> None:
+        started = time.perf_counter()
+        try:
+            features = from_cloud(msg)
+        except FeatureCloudError as exc:
+            self.counters["bad_feature_cloud"] += 1
+            self.get_logger().warn(f"feature cloud dropped: {exc}", throttle_duration_sec=2.0)
+            return
+        t = stamp_seconds(msg.header.stamp)
+        count = len(features.ids)
+        if self.tracker is None or self.tracker.count != count:
+            self.tracker = TableTracker(self.estimator, count, self.settings)
+        age = min(max(self.get_clock().now().nanoseconds * 1e-9 - t, 0.0), MAX_LATENCY_S)
+        self.latency += LATENCY_SMOOTHING * (age - self.latency)
+        q = self.history.at(t)
+        untracked = TargetPrediction(features, np.zeros((count, 2)), np.zeros((count, 2)), np.full(count, np.nan),
+                                     np.zeros(count, dtype=bool))
+        if q is None or set(self.infos) != {"left", "right"}:
+            self.counters["no_joint_state" if q is None else "no_camera_info"] += 1
+            self._prediction_pub.publish(to_prediction_cloud(untracked, msg.header))
+            return
+        try:
+            camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
+            report = self.tracker.update(t, features, self._camera_pose(q))
+            horizon = self.lookahead if self.lookahead >= 0.0 else self.latency
+            q_then = self.history.at(t + horizon)
+            prediction = self.tracker.predict(t + horizon, self._camera_pose(q if q_then is None else q_then),
+                                              camera, baseline, features)
+        except IbvsInputError as exc:
+            self.counters["estimator_errors"] += 1
+            self.get_logger().warn(f"no prediction: {exc}", throttle_duration_sec=2.0)
+            prediction = untracked
+            report = None
+        self._prediction_pub.publish(to_prediction_cloud(prediction, msg.header))
+        self.counters["frames"] += 1
+        if report is not None:
+            self.counters["rejected_outliers"] += report.rejected
+            self.last_frame = {"mean_nis": report.mean_nis, "mean_innovation_mm": 1e3 * report.mean_innovation,
+                               "tracked": int(prediction.tracked.sum())}
+        self._compute_times.append(time.perf_counter() - started)
+
+    def _report(self) -> None:
+        tracker = self.tracker
+        times = self._compute_times[-300:]
+        self._compute_times = times
+        values = {"estimator": self.estimator, **self.counters, **{k: f"{v:.3f}" if isinstance(v, float) else v
+                                                                  for k, v in self.last_frame.items()},
+                  "resets": tracker.reset_count if tracker else 0, "features": tracker.count if tracker else 0,
+                  "latency_s": f"{self.latency:.4f}",
+                  "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency:.4f}",
+                  "compute_us_median": f"{1e6 * float(np.median(times)):.0f}" if times else "n/a"}
+        if tracker is None or self.counters["frames"] == 0:
+            self._diagnostics.publish("warn", "waiting for features, joint states and camera_info", values)
+        elif self.estimator != "none" and self.last_frame["tracked"] == 0:
+            self._diagnostics.publish("warn", "LOST: no feature tracked", values)
+        else:
+            self._diagnostics.publish("ok", f"{self.estimator}: {self.last_frame['tracked']} features tracked",
+                                      values)
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Run the node until SIGINT/SIGTERM."""
-    return run_node(lambda: PlaceholderNode("target_predictor", "target motion estimation (KF/EKF/RLS)"), args)
+    return run_node(TargetPredictorNode, args)

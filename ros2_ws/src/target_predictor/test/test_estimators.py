@@ -84,6 +84,18 @@ def test_outliers_are_gated_and_loss_resets(name):
     np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
 
 
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls"])
+def test_a_reversal_restarts_the_track_after_max_rejections(name):
+    estimator = make_estimator(name)
+    for k in range(60):
+        estimator.update(k * PERIOD, linear(k * PERIOD))
+    moved = linear(60 * PERIOD) + np.array([0.05, 0.0])
+    for k in range(60, 63):
+        estimator.update(k * PERIOD, moved + 0.0001 * (k - 60))
+    assert estimator.resets == 1 and estimator.consecutive_rejections == 0
+    np.testing.assert_allclose(estimator.predict(62 * PERIOD)[0], moved + 0.0002, atol=1e-9)
+
+
 def test_bad_input_is_refused():
     estimator = make_estimator("kf")
     with pytest.raises(IbvsInputError):

@@ -1,0 +1,61 @@
+"""Figures of a servo trial from its time series (sim time), defined once for the runner and the benchmark.
+
+- Point error: a feature's pixel distance to its set-point in one image; per frame the *max* and the
+  *mean* over the features (both images in stereo, the left in mono).
+- Convergence time: the first time ``t_c`` after which the max point error stays at or below the band
+  ``B = max(converge_px, 1.2 * p95 of the max point error over the final third of the trial)`` until the
+  end. For a static part ``B = converge_px`` (the controller's own criterion); for a moving part it is the
+  envelope of the steady tracking error, so a lagging servo still "converges" to its lag, as in the
+  paper's Table 1. ``None`` if the error never stays in the band.
+- Tracking error: RMS (over frames from ``t_c`` on) of the mean point error, and the max of the max
+  point error over the same frames.
+- Proportional lag: the steady error of ``q_dot = -lambda J^+ e`` on a part moving at ``v`` on a plane at
+  depth ``Z``: each point lags by ``f v / (Z lambda)`` pixels.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+FINAL_FRACTION = 1.0 / 3.0
+BAND_MARGIN = 1.2
+
+
+@dataclass(frozen=True)
+class TrackingFigures:
+    """Convergence and tracking of one trial (times in s from the start of servoing, errors in px)."""
+
+    convergence_time_s: float | None
+    band_px: float
+    tracking_rms_px: float | None
+    tracking_max_px: float | None
+    final_mean_point_error_px: float | None
+
+    def as_dict(self) -> dict:
+        """JSON-ready figures."""
+        return dict(self.__dict__)
+
+
+def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,
+                     converge_px: float) -> TrackingFigures:
+    """Convergence time and tracking error of the series (``times`` from the start of servoing)."""
+    times, max_errors, mean_errors = (np.asarray(a, float) for a in (times, max_errors, mean_errors))
+    if times.size < 3:
+        return TrackingFigures(None, converge_px, None, None, None)
+    tail = max_errors[times >= times[0] + (1.0 - FINAL_FRACTION) * (times[-1] - times[0])]
+    band = max(converge_px, BAND_MARGIN * float(np.percentile(tail, 95)))
+    outside = np.flatnonzero(max_errors > band)
+    first = 0 if outside.size == 0 else outside[-1] + 1
+    if first >= times.size:
+        return TrackingFigures(None, band, None, None, float(mean_errors[-1]))
+    after = slice(first, None)
+    return TrackingFigures(convergence_time_s=float(times[first]), band_px=band,
+                           tracking_rms_px=float(np.sqrt(np.mean(np.square(mean_errors[after])))),
+                           tracking_max_px=float(max_errors[after].max()),
+                           final_mean_point_error_px=float(mean_errors[-1]))
+
+
+def proportional_lag_px(focal_px: float, speed: float, depth: float, gain: float) -> float:
+    """Steady lag ``f v / (Z lambda)`` (px) of proportional IBVS on a part moving at ``speed`` (m/s)."""
+    return focal_px * speed / (depth * gain)

@@ -1,0 +1,14 @@
+target_predictor:
+  ros__parameters:
+    estimator: ekf               # none | kf | ekf | rls (changeable at run time; the tracks restart)
+    lookahead_s: -1.0            # prediction horizon after the image stamp (s); < 0: the measured latency
+    measurement_std: 0.0005      # table-position noise of a triangulated feature (m)
+    acceleration_std: 0.05       # KF/EKF white-noise acceleration (m/s^2)
+    turn_acceleration_std: 2.0   # EKF turn-rate noise (rad/s^2)
+    gate: 11.62                  # NIS gate (chi-square, 2 dof, 99.7 %): above it a measurement is an outlier
+    loss_timeout: 0.5            # s without an accepted measurement before a track restarts
+    forgetting: 0.8              # RLS forgetting factor per sample
+    max_rejections: 3            # outliers in a row after which a track restarts (a manoeuvre)
+    rig_offset: [0.0, 0.06, 0.0] # rig centre in the flange frame (m)
+    rig_baseline: 0.06
+    rig_verge_angle: 0.0
