@@ -23,7 +23,11 @@ setup(
         'console_scripts': [
             'ibvs_launch = ibvs_bringup.launcher:main',
             'sim_setpoint = ibvs_bringup.sim_setpoint:main',
-            'ibvs_pick_place = ibvs_bringup.pick_and_place:main'
+            'ibvs_pick_place = ibvs_bringup.pick_and_place:main',
+            'ibvs_table1 = ibvs_bringup.table1:main',
+            'ibvs_inspect = ibvs_bringup.inspect_cli:main',
+            'ibvs_record = ibvs_bringup.recorder:main',
+            'ibvs_bag = ibvs_bringup.bag_tool:main'
         ],
     },
 )

@@ -57,6 +57,22 @@ class Profile:
     nodes: tuple[NodeSpec, ...] = field(default_factory=tuple)
 
 
+def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Profile:
+    """The profile plus an ``ibvs_record`` node recording ``topics`` to ``output`` (stopped last)."""
+    listed = "[" + ", ".join(f"'{t}'" for t in topics) + "]"
+    recorder = NodeSpec("ibvs_recorder", "ibvs_bringup", "ibvs_record", (), 3,
+                        ("-p", f"topics:={listed}", "-p", f"output:={Path(output).resolve()}"))
+    return Profile(profile.name, profile.description + f", recording to {output}", profile.use_sim_time,
+                   profile.nodes + (recorder,))
+
+
+def record_topics(value: str) -> list[str]:
+    """``--record`` value: ``default`` (the recorder's topic set) or comma-separated topic names."""
+    from ibvs_bringup.recorder import DEFAULT_TOPICS
+
+    return list(DEFAULT_TOPICS) if value == "default" else [t.strip() for t in value.split(",") if t.strip()]
+
+
 def resolve_package_file(reference: str) -> Path:
     """``package:relative/path`` -> the file in the package's share directory; other strings are paths."""
     package, sep, relative = reference.partition(":")
@@ -181,8 +197,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--wait-timeout", type=float, default=30.0, help="seconds to wait for the graph")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a fresh one)")
     parser.add_argument("--log-dir", default=None, help="ROS_LOG_DIR for all nodes")
+    parser.add_argument("--record", default=None, metavar="TOPICS",
+                        help="record to MCAP: 'default' or comma-separated topics")
+    parser.add_argument("--record-file", type=Path, default=None, help="MCAP file (default recording_<time>.mcap)")
     args = parser.parse_args(argv)
     profile = load_profile(args.profile)
+    if args.record:
+        profile = with_recorder(profile, record_topics(args.record),
+                                args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))
     env = ros_environment(domain_id=args.domain_id, log_dir=args.log_dir)
     os.environ.update(env)
     return run(profile, args.duration, args.wait_timeout, env)

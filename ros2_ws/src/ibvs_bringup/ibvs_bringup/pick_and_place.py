@@ -28,9 +28,9 @@ from typing import Sequence
 
 import numpy as np
 
-from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile
-from ibvs_bringup.sim_setpoint import scenario_setpoint
-from ibvs_bringup.trial_metrics import proportional_lag_px, tracking_figures
+from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile, record_topics, with_recorder
+from ibvs_bringup.sim_setpoint import save_scenario_calibration, scenario_setpoint
+from ibvs_bringup.trial_metrics import json_ready, proportional_lag_px, tracking_figures
 from ibvs_common.files import write_atomically
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
@@ -54,18 +54,26 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     controller = ["-p", f"mode:={args.mode}", "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
                   "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
                   "-p", f"integral_gain:={args.integral_gain}"]
-    target = load_scenario(scenario).part
+    spec = load_scenario(scenario)
+    target = spec.part
+    rig = ("-p", f"rig_baseline:={spec.camera.baseline}", "-p", f"rig_verge_angle:={spec.camera.verge_angle}")
+    camera = ()
+    if spec.camera.verge_angle > 0.0:
+        calibration = save_scenario_calibration(spec, Path(args.out))
+        camera = tuple(item for name, path in calibration.items() for item in ("-p", f"{name}:={path}"))
+    controller += list(rig)
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS pick and place, {args.time_mode}",
                    use_sim_time=True, nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
                  tuple(controller)),
         NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
                  ("scara_driver_sim:config/scara_driver.yaml",), 1, tuple(driver)),
-        NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",)),
+        NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",), 2,
+                 camera),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
                  ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}")),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
-                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}"))))
+                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig))))
 
 
 def feedforward(args: argparse.Namespace) -> bool:
@@ -97,6 +105,9 @@ class Monitor:
         self.steps: list[tuple[float, float, float, float]] = []
         self.limited: list[str] = []
         self.step_joints: list[np.ndarray] = []
+        self.step_velocities: list[list[float]] = []
+        self.step_pixels: list[np.ndarray] = []
+        self.last_pixels: np.ndarray | None = None
         self.predictor_status: list[dict[str, str]] = []
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
         node.create_subscription(String, "/ibvs/status", self._on_status, 50)
@@ -124,6 +135,8 @@ class Monitor:
                            float(self.last_step["gain"])))
         self.limited.append(self.last_step["limited_by"] + ":" + self.last_step["position_limited"])
         self.step_joints.append(self.positions[-1] if self.positions else np.full(4, np.nan))
+        self.step_velocities.append([float(v) for v in self.last_step["qdot"].split()])
+        self.step_pixels.append(self.last_pixels)
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
@@ -144,6 +157,7 @@ class Monitor:
 
         self.features += 1
         features = from_cloud(msg)
+        self.last_pixels = np.hstack([features.left, features.right])
         if features.valid.any():
             self.depths.append(float(np.mean(features.points[features.valid, 2])))
 
@@ -193,6 +207,8 @@ def run_trial(args: argparse.Namespace) -> dict:
     env = ros_environment(domain_id=args.domain_id, log_dir=out / "ros_log")
     os.environ.update(env)
     profile = build_profile(args, scenario, controller_params)
+    if args.record:
+        profile = with_recorder(profile, record_topics(args.record), out / "recording.mcap")
     log = open(out / "nodes.log", "w")
     report: dict = {"scenario": scenario.name, "task": args.task, "mode": args.mode, "estimator": args.estimator,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
@@ -286,7 +302,8 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     positions = np.array(monitor.positions)
     report |= figures.as_dict() | {
         "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
-        "dead_nodes": pipeline.dead(), "steps": len(steps), "part_speed_m_s": spec.path.speed,
+        "dead_nodes": pipeline.dead(), "steps": len(steps), "duration_s": args.duration,
+        "part_speed_m_s": spec.path.speed,
         "feature_depth_m": depth, "gain": gain,
         "proportional_lag_px": proportional_lag_px(spec.camera.fx, spec.path.speed, depth, gain),
         "joint_limit_violations": int(np.sum((positions < kinematics.lower - 1e-4) |
@@ -295,9 +312,29 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         "limited_steps": dict(Counter(limit for limit in monitor.limited if not limit.startswith("none"))),
         "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),
                    "mean_point_error_px": steps[:, 2].round(3).tolist(),
-                   "joint_positions": np.array(monitor.step_joints[-len(steps):]).round(5).tolist() if len(steps) else []}}
+                   **_step_series(monitor, len(steps))}}
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
+
+
+def _step_series(monitor: Monitor, count: int) -> dict:
+    """Joint positions and velocities, measured feature pixels (u_l, v_l, u_r, v_r per feature) and the camera
+    twist (left rectified camera, from forward kinematics) at each of the last ``count`` servo steps."""
+    if count == 0:
+        return {}
+    from ibvs_controller.total_jacobian import flange_to_camera_twist
+    from scara_description.stereo_rig import StereoRig
+
+    kinematics = ScaraKinematics()
+    joints = np.array(monitor.step_joints[-count:])
+    velocities = np.array(monitor.step_velocities[-count:])
+    mount = StereoRig().flange_to_left
+    twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
+                       for q, qdot in zip(joints, velocities)])
+    pixels = [np.full((4, 4), np.nan) if p is None else p for p in monitor.step_pixels[-count:]]
+    return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),
+            "camera_twist": twists.round(5).tolist(),
+            "feature_pixels": [np.asarray(p).round(2).tolist() for p in pixels]}
 
 
 def print_track(report: dict) -> None:
@@ -309,8 +346,8 @@ def print_track(report: dict) -> None:
           f"(Z {report.get('feature_depth_m', float('nan')):.3f} m)")
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command-line entry point."""
+def build_parser() -> argparse.ArgumentParser:
+    """The runner's options (the Table 1 benchmark builds its trials from them too)."""
     parser = argparse.ArgumentParser(prog="ibvs_pick_place", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="static_aruco", help="scenario name or YAML file")
     parser.add_argument("--mode", choices=("stereo", "mono"), default="stereo")
@@ -330,14 +367,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tolerance-mm", type=float, default=2.0)
     parser.add_argument("--tolerance-deg", type=float, default=2.0)
     parser.add_argument("--domain-id", type=int, default=None)
+    parser.add_argument("--record", default=None, metavar="TOPICS",
+                        help="record to OUT/recording.mcap: 'default' or comma-separated topics")
     parser.add_argument("--out", default="results/pick_and_place", help="folder for set-point, logs, report")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    args = build_parser().parse_args(argv)
     try:
         report = run_trial(args)
     except KeyboardInterrupt:
         print("ibvs_pick_place: interrupted; every node was stopped (controller first, then the driver)")
         return 130
-    write_atomically(Path(args.out) / "report.json", json.dumps(report, indent=2))
+    write_atomically(Path(args.out) / "report.json", json.dumps(json_ready(report), indent=1))
     convergence = report.get("convergence_time_s")
     latency = report.get("latency_ms", {})
     print(f"{report['mode']} IBVS {report['task']} ({report['scenario']}, {report['time_mode']}, "

@@ -25,9 +25,10 @@ from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, invert_transform, rot_z
 from scara_description.urdf import TOOL_LENGTH
-from scara_driver_sim.scenario import PartTrajectory, load_scenario
+from scara_driver_sim.scenario import PartTrajectory, Scenario, load_scenario
 from scara_driver_sim.world import fixture_marker_pose, part_features
-from stereo_camera.calibration_io import CameraCalibration, StereoExtrinsics
+from stereo_camera.calibration_io import (CameraCalibration, StereoExtrinsics, save_camera_info_yaml,
+                                          save_extrinsics_yaml)
 from stereo_camera.rectification import StereoRectifier
 
 CONTACT_GAP = 0.003
@@ -36,18 +37,43 @@ CONTACT_GAP = 0.003
 COARSE_APPROACH_ERROR = np.array([0.03, -0.03, 0.0, 0.05])
 
 
+def scenario_rig(scenario: Scenario) -> StereoRig:
+    """The scenario's simulated stereo rig."""
+    spec = scenario.camera
+    return StereoRig(camera=PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height),
+                     baseline=spec.baseline, verge_angle=spec.verge_angle)
+
+
+def scenario_calibration(scenario: Scenario) -> tuple[CameraCalibration, StereoExtrinsics]:
+    """The ground-truth calibration of the scenario's cameras (both the same) and of the pair."""
+    spec = scenario.camera
+    rig = scenario_rig(scenario)
+    k = rig.camera.matrix
+    calibration = CameraCalibration("sim", spec.width, spec.height, k, "plumb_bob", np.array(spec.distortion),
+                                    np.eye(3), np.hstack([k, np.zeros((3, 1))]))
+    left_to_right = rig.left_to_right
+    return calibration, StereoExtrinsics(left_to_right[:3, :3].T, -left_to_right[:3, :3].T @ left_to_right[:3, 3])
+
+
+def save_scenario_calibration(scenario: Scenario, folder: Path) -> dict[str, str]:
+    """Write the scenario's calibration files into ``folder``; returns the stereo_camera parameters."""
+    calibration, extrinsics = scenario_calibration(scenario)
+    paths = {"left_calibration": folder / "left.yaml", "right_calibration": folder / "right.yaml",
+             "extrinsics": folder / "extrinsics.yaml"}
+    save_camera_info_yaml(calibration, paths["left_calibration"])
+    save_camera_info_yaml(calibration, paths["right_calibration"])
+    save_extrinsics_yaml(extrinsics, calibration.width, calibration.height, paths["extrinsics"])
+    return {name: str(path.resolve()) for name, path in paths.items()}
+
+
 def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, SetPoint, dict, np.ndarray]:
     """Pick set-point, place set-point (on the fixture's marker), controller parameters and servo joints."""
     scenario = load_scenario(scenario_path)
     kinematics = ScaraKinematics()
     spec = scenario.camera
-    camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
-    rig = StereoRig(camera=camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
-    k = camera.matrix
-    calibration = CameraCalibration("sim", spec.width, spec.height, k, "plumb_bob", np.array(spec.distortion),
-                                    np.eye(3), np.hstack([k, np.zeros((3, 1))]))
-    left_to_right = rig.left_to_right
-    extrinsics = StereoExtrinsics(left_to_right[:3, :3].T, -left_to_right[:3, :3].T @ left_to_right[:3, 3])
+    rig = scenario_rig(scenario)
+    camera, k = rig.camera, rig.camera.matrix
+    calibration, extrinsics = scenario_calibration(scenario)
     rectifier = StereoRectifier(calibration, calibration, extrinsics)
     elbow_up = scenario.robot_start[1] >= 0.0
     rig_offset = rig.flange_to_rig[:3, 3]

@@ -6,7 +6,8 @@
   ``B = max(converge_px, 1.2 * p95 of the max point error over the final third of the trial)`` until the
   end. For a static part ``B = converge_px`` (the controller's own criterion); for a moving part it is the
   envelope of the steady tracking error, so a lagging servo still "converges" to its lag, as in the
-  paper's Table 1. ``None`` if the error never stays in the band.
+  paper's Table 1. ``None`` if the error never stays in the band, or if a band above ``converge_px`` is
+  not below half the initial max point error (the error did not come down: no convergence at all).
 - Tracking error: RMS (over frames from ``t_c`` on) of the mean point error, and the max of the max
   point error over the same frames.
 - Proportional lag: the steady error of ``q_dot = -lambda J^+ e`` on a part moving at ``v`` on a plane at
@@ -47,7 +48,7 @@ def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.
     band = max(converge_px, BAND_MARGIN * float(np.percentile(tail, 95)))
     outside = np.flatnonzero(max_errors > band)
     first = 0 if outside.size == 0 else outside[-1] + 1
-    if first >= times.size:
+    if first >= times.size or (band > converge_px and band >= 0.5 * max_errors[0]):
         return TrackingFigures(None, band, None, None, float(mean_errors[-1]))
     after = slice(first, None)
     return TrackingFigures(convergence_time_s=float(times[first]), band_px=band,
@@ -59,3 +60,16 @@ def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.
 def proportional_lag_px(focal_px: float, speed: float, depth: float, gain: float) -> float:
     """Steady lag ``f v / (Z lambda)`` (px) of proportional IBVS on a part moving at ``speed`` (m/s)."""
     return focal_px * speed / (depth * gain)
+
+
+def json_ready(value):
+    """``value`` with NaN and infinities replaced by None (strict JSON) and numpy scalars made Python."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value

@@ -72,3 +72,26 @@ def test_prediction_cloud_round_trip_carries_velocity_sigma_and_tracking():
         from_cloud(msg)
     with pytest.raises(FeatureCloudError):
         from_prediction_cloud(to_cloud(features, Header()))
+
+
+def test_ros2msg_definitions_are_complete_and_readable_by_an_independent_decoder():
+    """The schema the recorder writes lets mcap_ros2 (not our code) decode our CDR bytes."""
+    from mcap_ros2.decoder import DecoderFactory
+    from mcap.records import Schema
+    from rclpy.serialization import serialize_message
+
+    from ibvs_common.msg_definitions import full_definition, nested_types
+
+    assert nested_types("sensor_msgs/msg/PointCloud2") == ["std_msgs/Header", "sensor_msgs/PointField"]
+    definition = full_definition("diagnostic_msgs/msg/DiagnosticArray")
+    assert definition.count("MSG: ") == 4 and "MSG: diagnostic_msgs/KeyValue" in definition
+    features = StereoFeatures.empty(2)
+    features.valid[0] = True
+    features.left[0] = [12.5, 30.0]
+    msg = to_cloud(features, Header(frame_id="left_camera_optical_frame"))
+    schema = Schema(id=1, name="sensor_msgs/msg/PointCloud2", encoding="ros2msg",
+                    data=full_definition("sensor_msgs/msg/PointCloud2").encode())
+    decoded = DecoderFactory().decoder_for("cdr", schema)(serialize_message(msg))
+    assert decoded.header.frame_id == "left_camera_optical_frame"
+    assert [f.name for f in decoded.fields] == [f.name for f in msg.fields]
+    assert bytes(decoded.data) == bytes(msg.data)

@@ -1,0 +1,157 @@
+"""``ibvs_bag``: list, summarise, echo, extract and plot an MCAP recording of the pipeline.
+
+``info FILE`` (duration, topics with types, counts, rates, sizes); ``echo FILE TOPIC [--count N]``
+(messages as readable fields; images and feature clouds summarised, as ``ibvs_inspect echo`` shows them);
+``extract FILE TOPIC --csv OUT`` (one row a message: log time, stamp and every scalar field; the
+key/values of a DiagnosticArray such as ``/ibvs/step`` as columns); ``plot FILE --key KEY [--topic T]
+--out PNG`` (a numeric field or diagnostic key against time, e.g. ``error_norm_px`` of ``/ibvs/step``).
+Messages are decoded with the installed message classes (``rclpy.serialization``).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections import defaultdict
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import yaml
+
+from ibvs_bringup.inspect_cli import SUMMARISED_TYPES, summarise, to_readable
+
+
+def read_messages(path: Path, topics: Sequence[str] | None = None) -> Iterator[tuple[str, str, int, object]]:
+    """``(topic, type, log_time_ns, message)`` of the recording, in log-time order."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from ibvs_common.msg_definitions import message_class
+
+    classes: dict[str, type] = {}
+    with open(path, "rb") as stream:
+        for schema, channel, message in make_reader(stream).iter_messages(topics=topics, log_time_order=True):
+            if schema.name not in classes:
+                classes[schema.name] = message_class(schema.name)
+            yield channel.topic, schema.name, message.log_time, deserialize_message(message.data, classes[schema.name])
+
+
+def info(path: Path) -> str:
+    """The recording's summary."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    if summary is None or summary.statistics is None:
+        return f"{path}: no summary (the recording was not finished)"
+    stats = summary.statistics
+    duration = (stats.message_end_time - stats.message_start_time) / 1e9
+    lines = [f"{path}: {stats.message_count} messages, {duration:.2f} s, {path.stat().st_size / 1e6:.2f} MB"]
+    for channel_id, channel in sorted(summary.channels.items(), key=lambda item: item[1].topic):
+        count = stats.channel_message_counts.get(channel_id, 0)
+        schema = summary.schemas[channel.schema_id]
+        rate = count / duration if duration > 0 else 0.0
+        lines.append(f"  {channel.topic} [{schema.name}, {schema.encoding}/{channel.message_encoding}]: "
+                     f"{count} messages, {rate:.1f} Hz")
+    return "\n".join(lines)
+
+
+def flatten(value, prefix: str = "") -> dict[str, object]:
+    """Scalar fields of a readable message as ``a.b.c`` columns (DiagnosticArray key/values by key)."""
+    if isinstance(value, dict):
+        if set(value) == {"header", "status"} and isinstance(value["status"], list):
+            row = flatten(value["header"], "header.")
+            for status in value["status"]:
+                if isinstance(status, dict):
+                    row |= {kv["key"]: kv["value"] for kv in status.get("values", []) if isinstance(kv, dict)}
+            return row
+        row = {}
+        for key, item in value.items():
+            row |= flatten(item, f"{prefix}{key}.")
+        return row
+    if isinstance(value, list):
+        return {f"{prefix}{i}": v for i, v in enumerate(value) if not isinstance(v, (dict, list))}
+    return {prefix.rstrip("."): value}
+
+
+def rows(path: Path, topic: str) -> list[dict[str, object]]:
+    """One flat row a message of ``topic``."""
+    return [{"log_time_s": log_time / 1e9, **flatten(to_readable(msg))} for _, _, log_time, msg in
+            read_messages(path, [topic])]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="ibvs_bag", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("info").add_argument("file", type=Path)
+    echo = sub.add_parser("echo")
+    echo.add_argument("file", type=Path)
+    echo.add_argument("topic")
+    echo.add_argument("--count", type=int, default=1)
+    extract = sub.add_parser("extract")
+    extract.add_argument("file", type=Path)
+    extract.add_argument("topic")
+    extract.add_argument("--csv", type=Path, required=True)
+    plot = sub.add_parser("plot")
+    plot.add_argument("file", type=Path)
+    plot.add_argument("--topic", default="/ibvs/step")
+    plot.add_argument("--key", action="append", help="field or diagnostic key (repeatable; default error_norm_px)")
+    plot.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    if not args.file.is_file():
+        parser.error(f"{args.file} not found")
+    if args.command == "info":
+        print(info(args.file))
+        return 0
+    if args.command == "echo":
+        shown = 0
+        for _, type_name, log_time, msg in read_messages(args.file, [args.topic]):
+            print(f"# log time {log_time / 1e9:.6f}")
+            print((summarise(type_name, msg) if type_name in SUMMARISED_TYPES else
+                   yaml.safe_dump(to_readable(msg), sort_keys=False, width=120).rstrip()) + "\n---")
+            shown += 1
+            if shown >= args.count:
+                break
+        return 0 if shown else 1
+    table = rows(args.file, args.topic)
+    if not table:
+        print(f"no messages on {args.topic} in {args.file}", file=sys.stderr)
+        return 1
+    if args.command == "extract":
+        columns = list(dict.fromkeys(key for row in table for key in row))
+        with open(args.csv, "w", newline="") as stream:
+            writer = csv.DictWriter(stream, columns)
+            writer.writeheader()
+            writer.writerows(table)
+        print(f"{len(table)} rows, {len(columns)} columns -> {args.csv}")
+        return 0
+    keys = args.key or ["error_norm_px"]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series = defaultdict(list)
+    start = table[0]["log_time_s"]
+    for row in table:
+        for key in keys:
+            if key in row:
+                try:
+                    series[key].append((row["log_time_s"] - start, float(row[key])))
+                except (TypeError, ValueError):
+                    pass
+    figure, axis = plt.subplots(figsize=(9, 4))
+    for key, points in series.items():
+        axis.plot(*zip(*points), label=key)
+    axis.set(xlabel="time since the first message (s, wall)", ylabel=", ".join(keys), title=f"{args.topic} in {args.file.name}")
+    axis.grid(True, alpha=0.3)
+    axis.legend()
+    figure.tight_layout()
+    figure.savefig(args.out, dpi=90)
+    print(f"{sum(len(p) for p in series.values())} points of {list(series)} -> {args.out}")
+    return 0 if series else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

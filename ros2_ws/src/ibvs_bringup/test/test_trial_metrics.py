@@ -1,0 +1,42 @@
+"""Convergence and tracking figures: the definitions of the Table 1 report on known series."""
+import json
+
+import numpy as np
+
+from ibvs_bringup.trial_metrics import json_ready, proportional_lag_px, tracking_figures
+
+
+def test_static_convergence_is_the_last_entry_below_the_threshold():
+    t = np.arange(0.0, 10.0, 1 / 30)
+    error = 80.0 * np.exp(-0.8 * t) + 0.2
+    figures = tracking_figures(t, error, 0.7 * error, converge_px=1.5)
+    expected = np.log(80.0 / 1.3) / 0.8
+    assert abs(figures.convergence_time_s - expected) < 1 / 30 + 1e-9
+    assert figures.band_px == 1.5
+    assert figures.tracking_max_px <= 1.5
+
+
+def test_a_lagging_servo_converges_to_its_lag_band_and_reports_the_lag_as_tracking_error():
+    t = np.arange(0.0, 15.0, 1 / 30)
+    lag = 28.0
+    error = lag + 60.0 * np.exp(-0.8 * t)
+    figures = tracking_figures(t, error, error, converge_px=1.5)
+    assert abs(figures.band_px - 1.2 * lag) < 0.1
+    assert 2.0 < figures.convergence_time_s < 4.0
+    assert abs(figures.tracking_rms_px - lag) < 2.0
+
+
+def test_an_error_that_leaves_the_band_at_the_end_never_converged():
+    t = np.arange(0.0, 5.0, 0.1)
+    error = np.where(t < 4.9, 1.0, 50.0)
+    figures = tracking_figures(t, error, error, converge_px=60.0)
+    assert figures.convergence_time_s == 0.0
+    figures = tracking_figures(t, np.linspace(50.0, 100.0, t.size), np.ones(t.size), converge_px=1.0)
+    assert figures.convergence_time_s is None and figures.tracking_rms_px is None
+
+
+def test_proportional_lag_and_strict_json():
+    assert abs(proportional_lag_px(622.0, 0.02, 0.25, 0.8) - 62.2) < 1e-9
+    text = json.dumps(json_ready({"a": float("nan"), "b": [np.float64(1.5), np.int64(2), float("inf")]}),
+                      allow_nan=False)
+    assert json.loads(text) == {"a": None, "b": [1.5, 2, None]}
