@@ -22,7 +22,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'scara_driver_node = scara_driver_sim.node:main'
+            'scara_driver_node = scara_driver_sim.node:main',
+            'scara_firmware_emulator = scara_driver_sim.firmware_emulator:main'
         ],
     },
 )

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Float64MultiArray, Header
+from std_msgs.msg import Header
 from std_srvs.srv import SetBool, Trigger
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
@@ -30,7 +30,8 @@ from ibvs_common.parameters import declare
 from ibvs_common.paths import package_share
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.transforms import quaternion_from_matrix
-from scara_driver_sim.safety import CommandRejected, SafetyGate, velocities_from_array, velocities_from_named
+from scara_driver_sim.commands import DriverCommands
+from scara_driver_sim.safety import CommandRejected, SafetyGate
 from scara_driver_sim.scenario import load_scenario
 from scara_driver_sim.world import SimWorld
 
@@ -61,7 +62,7 @@ def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStam
     return msg
 
 
-class ScaraDriverNode(Node):
+class ScaraDriverNode(DriverCommands, Node):
     """The driver node with its PyBullet backend."""
 
     def __init__(self) -> None:
@@ -70,7 +71,7 @@ class ScaraDriverNode(Node):
         backend = declare(self, "backend", "pybullet", "robot backend", choices=("pybullet", "serial"),
                           read_only=True)
         if backend != "pybullet":
-            raise ValueError("backend 'serial' is not implemented yet (hardware issue); use 'pybullet'")
+            raise ValueError(f"ScaraDriverNode is the pybullet backend, not {backend!r}")
         scenario_file = declare(self, "scenario_file", "", "scenario YAML path, or the name of a shipped one "
                                 "(empty: static_aruco)", read_only=True)
         self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
@@ -122,9 +123,7 @@ class ScaraDriverNode(Node):
                                f"renderer {self.world.renderer}")
 
     def _create_interfaces(self) -> None:
-        self._command_sub = self.create_subscription(JointState, "/scara/joint_velocity_cmd",
-                                                     self._on_joint_command, 10)
-        self.create_subscription(Float64MultiArray, "/scara/velocity_controller/commands", self._on_array_command, 10)
+        self.create_command_interfaces()
         self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
         self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self._image_pubs = [self.create_publisher(type_, f"/stereo/{side}/{name}", qos_profile_sensor_data)
@@ -133,8 +132,6 @@ class ScaraDriverNode(Node):
         self._target_pub = self.create_publisher(PoseStamped, "/sim/target_pose", 10)
         self._camera_pose_pubs = [self.create_publisher(PoseStamped, f"/sim/{side}_camera_pose", 10)
                                   for side in ("left", "right")]
-        self.create_service(Trigger, "/scara/estop", self._on_estop)
-        self.create_service(Trigger, "/scara/release_estop", self._on_release)
         self.create_service(SetBool, "/scara/gripper", self._on_gripper)
         self.create_service(Trigger, "/sim/reset", self._on_reset)
 
@@ -160,39 +157,10 @@ class ScaraDriverNode(Node):
         except CommandRejected as exc:
             self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
 
-    def _on_joint_command(self, msg: JointState) -> None:
-        try:
-            velocities = velocities_from_named(list(msg.name), list(msg.velocity), self.kinematics.joint_names)
-        except CommandRejected as exc:
-            self.gate.reject(str(exc))
-            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
-            return
-        self._accept(velocities, msg.header.stamp)
-
-    def _on_array_command(self, msg: Float64MultiArray) -> None:
-        try:
-            velocities = velocities_from_array(list(msg.data), len(self.kinematics.joint_names))
-        except CommandRejected as exc:
-            self.gate.reject(str(exc))
-            self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
-            return
-        self._accept(velocities, None)
-
     def _in_sim_thread(self, action: Callable[[], object], timeout: float = 10.0) -> object:
         reply: queue.Queue = queue.Queue(maxsize=1)
         self._requests.put((action, reply))
         return reply.get(timeout=timeout)
-
-    def _on_estop(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.gate.estop()
-        self.get_logger().warn("E-STOP latched")
-        response.success, response.message = True, "e-stop latched: zero velocity until released"
-        return response
-
-    def _on_release(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.gate.release_estop()
-        response.success, response.message = True, "e-stop released; motion resumes with the next command"
-        return response
 
     def _on_gripper(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         held = self._in_sim_thread(lambda: self.world.set_suction(request.data))
@@ -375,6 +343,24 @@ class ScaraDriverNode(Node):
         self.get_logger().info("robot stopped")
 
 
+def requested_backend() -> str:
+    """The ``backend`` parameter this process was started with (command line or parameter file)."""
+    probe = Node("scara_driver", automatically_declare_parameters_from_overrides=True)
+    try:
+        return str(probe.get_parameter("backend").value) if probe.has_parameter("backend") else "pybullet"
+    finally:
+        probe.destroy_node()
+
+
+def make_driver() -> Node:
+    """The driver node of the requested backend: PyBullet simulation or the serial bridge to hardware."""
+    if requested_backend() == "serial":
+        from scara_driver_sim.serial_node import SerialDriverNode
+
+        return SerialDriverNode()
+    return ScaraDriverNode()
+
+
 def main(args: Sequence[str] | None = None) -> int:
     """Run the driver until SIGINT/SIGTERM (the robot is stopped before the process exits)."""
-    return run_node(ScaraDriverNode, args)
+    return run_node(make_driver, args)

@@ -1,0 +1,122 @@
+"""The driver node's serial backend against the firmware emulator on a pty, with link faults."""
+import sys
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from ibvs_common.processes import ManagedProcess
+from ibvs_common.testing import node_process, wait_until
+
+JOINTS = ["shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint"]
+
+
+def emulator(tmp_path, env, *args):
+    link = tmp_path / "scara_tty"
+    process = ManagedProcess("firmware", [sys.executable, "-m", "scara_driver_sim.firmware_emulator", "--link",
+                                          str(link), *args], env)
+    return process, link
+
+
+class Observer:
+    def __init__(self, probe):
+        self.probe = probe
+        self.joints, self.diagnostics = [], []
+        probe.create_subscription(JointState, "/joint_states", self.joints.append, 50)
+        probe.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
+        self.commands = probe.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            if status.name.startswith("scara_driver"):
+                level = status.level if isinstance(status.level, int) else ord(status.level)
+                self.diagnostics.append((level, status.message, {kv.key: kv.value for kv in status.values}))
+
+    def command(self, velocity, seconds):
+        """Stream a velocity command at 50 Hz for ``seconds`` (wall)."""
+        import time
+
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            msg = JointState(name=JOINTS, velocity=[float(v) for v in velocity])
+            msg.header.stamp = self.probe.get_clock().now().to_msg()
+            self.commands.publish(msg)
+            wait_until(self.probe, lambda: False, 0.02)
+
+    def position(self):
+        return np.array(self.joints[-1].position)
+
+    def saw(self, predicate):
+        return any(predicate(level, message, values) for level, message, values in self.diagnostics)
+
+
+def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(ros_env, probe, tmp_path):
+    firmware, link = emulator(tmp_path, ros_env)
+    observer = Observer(probe)
+    try:
+        with node_process("scara_driver_sim", "scara_driver_node", ros_env,
+                          ["-p", "backend:=serial", "-p", f"port:={link}"]) as driver:
+            assert wait_until(probe, lambda: len(observer.joints) > 10, 30.0), driver.lines + firmware.lines
+            assert wait_until(probe, lambda: observer.commands.get_subscription_count() > 0, 10.0)
+            start = observer.position()
+            observer.command([0.2, -0.1, 0.0, 0.3], 1.0)
+            moved = observer.position() - start
+            assert 0.12 < moved[0] < 0.26 and -0.13 < moved[1] < -0.06 and 0.2 < moved[3] < 0.39, moved
+            wait_until(probe, lambda: False, 0.5)
+            held = observer.position()
+            wait_until(probe, lambda: False, 0.5)
+            assert np.abs(observer.position() - held).max() < 1e-3, "the watchdog stops the robot"
+            client = probe.create_client(Trigger, "/scara/estop")
+            assert wait_until(probe, client.service_is_ready, 10.0)
+            future = client.call_async(Trigger.Request())
+            assert wait_until(probe, future.done, 10.0) and future.result().success
+            before = observer.position()
+            observer.command([0.3, 0.3, 0.0, 0.3], 0.6)
+            assert np.abs(observer.position() - before).max() < 1e-3, "e-stop: no motion"
+            assert wait_until(probe, lambda: observer.saw(lambda level, m, v: v.get("link") == "READY"
+                                                          and v.get("firmware_version") == "0x0102"
+                                                          and "E-STOP" in m and level == 2), 5.0)
+        assert driver.poll() == 0, driver.lines
+    finally:
+        firmware.stop()
+
+
+def test_corrupted_and_lost_bytes_are_counted_and_motion_goes_on(ros_env, probe, tmp_path):
+    firmware, link = emulator(tmp_path, ros_env, "--corrupt-rate", "0.1", "--drop-rate", "0.002", "--seed", "3")
+    observer = Observer(probe)
+    try:
+        with node_process("scara_driver_sim", "scara_driver_node", ros_env,
+                          ["-p", "backend:=serial", "-p", f"port:={link}"]) as driver:
+            assert wait_until(probe, lambda: len(observer.joints) > 10, 30.0), driver.lines + firmware.lines
+            start = observer.position()
+            observer.command([0.2, 0.0, 0.0, 0.0], 1.0)
+            assert observer.position()[0] - start[0] > 0.1
+            assert wait_until(probe, lambda: observer.saw(lambda level, m, v: int(v.get("crc_errors", 0)) > 3
+                                                          and int(v.get("dropped_bytes", 0)) > 0), 5.0)
+    finally:
+        firmware.stop()
+
+
+def test_unplug_replug_and_a_stalled_firmware_are_reported_and_recovered(ros_env, probe, tmp_path):
+    firmware, link = emulator(tmp_path, ros_env, "--unplug-after", "4", "--unplug-for", "1.5",
+                              "--stall-after", "9", "--stall-for", "1.5")
+    observer = Observer(probe)
+    try:
+        with node_process("scara_driver_sim", "scara_driver_node", ros_env,
+                          ["-p", "backend:=serial", "-p", f"port:={link}"]) as driver:
+            assert wait_until(probe, lambda: len(observer.joints) > 10, 30.0), driver.lines + firmware.lines
+            assert wait_until(probe, lambda: observer.saw(lambda level, m, v: v.get("link") == "DISCONNECTED"
+                                                          and level == 2), 15.0), firmware.lines
+            assert wait_until(probe, lambda: observer.saw(lambda level, m, v: v.get("link") == "READY"
+                                                          and int(v["reconnects"]) >= 2), 10.0)
+            assert wait_until(probe, lambda: observer.saw(lambda level, m, v: v.get("link") == "STALLED"
+                                                          and level == 2), 15.0)
+            recovered = len(observer.diagnostics)
+            assert wait_until(probe, lambda: any(v.get("link") == "READY" and int(v["stalls"]) >= 1
+                                                 for _, _, v in observer.diagnostics[recovered:]), 10.0)
+            count = len(observer.joints)
+            assert wait_until(probe, lambda: len(observer.joints) > count + 20, 5.0), "joint states flow again"
+        assert driver.poll() == 0
+    finally:
+        firmware.stop()
