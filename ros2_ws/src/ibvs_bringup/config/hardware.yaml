@@ -1,4 +1,4 @@
-description: real SCARA over the serial bridge and two USB cameras (the serial backend is the hardware issue; the driver refuses to start until then)
+description: real SCARA over the serial bridge and two USB cameras (calibration in ./calib, set-point taught)
 use_sim_time: false
 nodes:
   - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0,

@@ -3,7 +3,8 @@
 Subcommands: ``nodes``; ``topics`` (types and publisher/subscriber counts); ``echo TOPIC`` (readable
 fields; images and clouds summarised, feature and prediction clouds as a table); ``hz TOPIC`` and
 ``bw TOPIC`` (rate and bandwidth over a window); ``params NODE`` (names, values, descriptions);
-``set NODE NAME VALUE`` (the value parsed as YAML: 0.5, true, [1, 2], text). The domain is
+``set NODE NAME VALUE`` (the value parsed as YAML: 0.5, true, [1, 2], text); ``call SERVICE [true|false]``
+(std_srvs Trigger and SetBool services: ``/ibvs/teach_setpoint``, ``/ibvs/enable true``, ``/scara/estop``). The domain is
 ``--domain-id`` or ``ROS_DOMAIN_ID`` (the launcher prints it); discovery stays on localhost. On a real ROS 2
 install ``ros2 topic echo/hz/bw`` and ``ros2 param`` work on the same topics: all messages are standard.
 """
@@ -223,6 +224,27 @@ def command_set(inspector: Inspector, args: argparse.Namespace) -> int:
     return 0 if result.successful else 1
 
 
+def command_call(inspector: Inspector, args: argparse.Namespace) -> int:
+    from std_srvs.srv import SetBool, Trigger
+
+    deadline = time.monotonic() + 5.0
+    types: list[str] = []
+    while not types and time.monotonic() < deadline:
+        types = dict(inspector.node.get_service_names_and_types()).get(args.service, [])
+        inspector.spin_for(0.2)
+    if types == ["std_srvs/srv/Trigger"]:
+        response = inspector.call(Trigger, args.service, Trigger.Request())
+    elif types == ["std_srvs/srv/SetBool"]:
+        if args.value not in ("true", "false"):
+            raise SystemExit(f"ibvs_inspect: {args.service} is a SetBool service: give true or false")
+        response = inspector.call(SetBool, args.service, SetBool.Request(data=args.value == "true"))
+    else:
+        raise SystemExit(f"ibvs_inspect: {args.service} is {types or 'not available'}; "
+                         "only std_srvs Trigger and SetBool services can be called")
+    print(f"{args.service}: {'success' if response.success else 'FAILED'}: {response.message}")
+    return 0 if response.success else 1
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(prog="ibvs_inspect", description=__doc__.splitlines()[0])
@@ -244,6 +266,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     setter.add_argument("node")
     setter.add_argument("name")
     setter.add_argument("value", help="YAML value: 0.5, true, [1, 2], text")
+    caller = sub.add_parser("call", help="call a Trigger or SetBool service")
+    caller.add_argument("service")
+    caller.add_argument("value", nargs="?", default=None, help="true or false (SetBool)")
     args = parser.parse_args(argv)
     from ibvs_common.ros_env import ros_environment
 
@@ -268,7 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                           f"subscribers {inspector.node.count_subscribers(topic)}")
             return 0
         handlers = {"echo": command_echo, "hz": command_rate, "bw": command_rate, "params": command_params,
-                    "set": command_set}
+                    "set": command_set, "call": command_call}
         return handlers[args.command](inspector, args)
     except KeyboardInterrupt:
         return 130

@@ -47,10 +47,26 @@ def stamp_key(stamp) -> tuple[int, int]:
     return stamp.sec, stamp.nanosec
 
 
+def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ...]:
+    """The simulated robot, or (``--backend serial``) the serial driver on the emulator's pty plus the camera
+    twin that renders the emulated robot's view."""
+    sim = ("-p", f"scenario_file:={scenario}", "-p", f"renderer:={args.renderer}")
+    if args.backend == "pybullet":
+        return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
+                         ("scara_driver_sim:config/scara_driver.yaml",), 1, (*sim, "-p", f"time_mode:={args.time_mode}")),)
+    return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node", ("scara_driver_sim:config/scara_driver.yaml",),
+                     1, ("-p", "backend:=serial", "-p", f"port:={firmware_link(args)}")),
+            NodeSpec("scara_camera_twin", "scara_driver_sim", "scara_driver_node", (), 2,
+                     (*sim, "-p", "time_mode:=realtime", "-p", "follow_joint_states:=true")))
+
+
+def firmware_link(args: argparse.Namespace) -> Path:
+    """Where the firmware emulator links its pty (``--backend serial``)."""
+    return (Path(args.out) / "scara_tty").resolve()
+
+
 def build_profile(args: argparse.Namespace, scenario: Path, controller_params: Path) -> Profile:
-    """The five nodes with this run's parameters."""
-    driver = ["-p", f"scenario_file:={scenario}", "-p", f"time_mode:={args.time_mode}", "-p",
-              f"renderer:={args.renderer}"]
+    """The pipeline's nodes with this run's parameters."""
     controller = ["-p", f"mode:={args.mode}", "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
                   "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
                   "-p", f"integral_gain:={args.integral_gain}"]
@@ -62,12 +78,11 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
         calibration = save_scenario_calibration(spec, Path(args.out))
         camera = tuple(item for name, path in calibration.items() for item in ("-p", f"{name}:={path}"))
     controller += list(rig)
-    return Profile(name="pick_and_place", description=f"{args.mode} IBVS pick and place, {args.time_mode}",
-                   use_sim_time=True, nodes=(
+    return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
+                   use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
                  tuple(controller)),
-        NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
-                 ("scara_driver_sim:config/scara_driver.yaml",), 1, tuple(driver)),
+        *driver_nodes(args, scenario),
         NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",), 2,
                  camera),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
@@ -210,10 +225,19 @@ def run_trial(args: argparse.Namespace) -> dict:
     if args.record:
         profile = with_recorder(profile, record_topics(args.record), out / "recording.mcap")
     log = open(out / "nodes.log", "w")
-    report: dict = {"scenario": scenario.name, "task": args.task, "mode": args.mode, "estimator": args.estimator,
+    report: dict = {"scenario": scenario.name, "task": args.task, "backend": args.backend, "mode": args.mode,
+                    "estimator": args.estimator,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
+    firmware = None
+    if args.backend == "serial":
+        from ibvs_common.processes import ManagedProcess
+
+        report["time_mode"] = "realtime"
+        firmware = ManagedProcess("firmware", [sys.executable, "-m", "scara_driver_sim.firmware_emulator", "--link",
+                                               str(firmware_link(args)), "--start",
+                                               *(str(v) for v in load_scenario(scenario).robot_start)], env, output=log)
     with Pipeline(profile, env, output=log) as pipeline:
         from rclpy.signals import SignalHandlerOptions
 
@@ -228,6 +252,8 @@ def run_trial(args: argparse.Namespace) -> dict:
             node.destroy_node()
             rclpy.try_shutdown()
         report["unclean_stops"] = pipeline.stop()
+    if firmware is not None:
+        firmware.stop()
     log.close()
     report["wall_time_s"] = time.monotonic() - started
     return report
@@ -281,9 +307,10 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
         report["placement_yaw_error_deg"] = abs(math.degrees(
             (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
-    report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0
-                             and report.get("placement_error_mm", 1e9) <= args.tolerance_mm
-                             and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
+    report["placement_checked"] = args.backend == "pybullet"
+    placed = not report["placement_checked"] or (report.get("placement_error_mm", 1e9) <= args.tolerance_mm
+                                                 and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
+    report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0 and placed)
 
 
 def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path, enabled_at: float,
@@ -358,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
     parser.add_argument("--duration", type=float, default=15.0, help="track: sim seconds of servoing")
     parser.add_argument("--converge-px", type=float, default=1.5, help="track: convergence threshold (px)")
+    parser.add_argument("--backend", choices=("pybullet", "serial"), default="pybullet",
+                        help="serial: the driver on the firmware emulator's pty, images from a camera twin "
+                             "(realtime; the part's placement cannot be checked: the twin has no gripper)")
     parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
@@ -395,7 +425,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
           f"on the fixture's marker {report['place_final_error_px']:.3f} px"
           if convergence is not None else "  did not converge")
-    if "placement_error_mm" in report:
+    if not report.get("placement_checked", True):
+        print("  placement not checked: the camera twin has no gripper (the part stays where it was)")
+    elif "placement_error_mm" in report:
         print(f"  placed within {report['placement_error_mm']:.2f} mm and {report['placement_yaw_error_deg']:.2f} deg "
               f"of the fixture; joint-limit violations: {report['joint_limit_violations']}")
     if latency:

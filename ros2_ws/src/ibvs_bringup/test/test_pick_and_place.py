@@ -20,3 +20,20 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
     states = report["states"]
     assert states.index("SERVOING") < states.index("CONVERGED") < states.index("PLACE:servo")
     assert states[-1] == "IDLE:done"
+
+
+def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(ros_env, tmp_path):
+    """Hardware in the loop: controller -> serial driver -> pty -> emulated firmware; images of the emulated
+    robot's pose from the camera twin. The whole task runs; the twin cannot carry the part, so placement is
+    not checked."""
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--backend", "serial", "--small",
+                             "--renderer", "tiny", "--timeout", "60", "--wall-timeout", "300", "--out", str(tmp_path)],
+                            env=ros_env, capture_output=True, text=True, timeout=600)
+    assert (tmp_path / "report.json").is_file(), result.stdout + result.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
+    assert report["backend"] == "serial" and not report["placement_checked"]
+    assert report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
+    assert report["final_error_px"] < 1.5 and not report["dead_nodes"] and not report["unclean_stops"]
+    log = (tmp_path / "nodes.log").read_text()
+    assert "firmware emulator:" in log and "serial backend on" in log

@@ -42,6 +42,10 @@ def test_inspector_and_recorder_on_a_live_pipeline(ros_env, probe, tmp_path):
         assert code == 0 and "ok" in out, out
         code, out = tool(ros_env, "ibvs_inspect", "set", "/target_predictor", "estimator", "particle")
         assert code == 1 and "refused" in out, out
+        code, out = tool(ros_env, "ibvs_inspect", "call", "/ibvs/teach_setpoint")
+        assert code == 0 and "set-point taught" in out, out
+        code, out = tool(ros_env, "ibvs_inspect", "call", "/ibvs/enable", "maybe")
+        assert code == 1 and "SetBool" in out, out
         code, out = tool(ros_env, "ibvs_inspect", "params", "target_predictor")
         assert code == 0 and "estimator: 'rls'" in out and "# none, kf, ekf or rls" in out, out
     finally:

@@ -3,6 +3,11 @@
 The safety layer (:mod:`scara_driver_sim.safety`) sits between every command and the backend. The
 PyBullet backend runs in a simulation thread owned by this node; service requests that touch the world
 (gripper, reset) are executed by that thread between physics steps.
+
+With ``follow_joint_states`` the node is a *camera twin* of a real or emulated robot (hardware in the
+loop): it takes no commands and publishes no joint states; the simulated robot follows ``/joint_states``
+(published by the serial backend) and the node renders the stereo images of that pose, stamped with the
+ROS clock (wall time), at the scenario's frame rate. Run it renamed (``-r __node:=scara_camera_twin``).
 """
 from __future__ import annotations
 
@@ -90,6 +95,11 @@ class ScaraDriverNode(DriverCommands, Node):
         self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "wall s to wait for a frame's answer",
                                         minimum=0.05, maximum=60.0)
         self.publish_images = declare(self, "publish_images", True, "render and publish the stereo images")
+        self.twin = declare(self, "follow_joint_states", False, "camera twin: follow /joint_states of the serial "
+                            "backend, render its view, take no commands", read_only=True)
+        if self.twin and self.time_mode != "realtime":
+            raise ValueError("follow_joint_states needs time_mode realtime (the robot sets the pace)")
+        self._twin_q: np.ndarray | None = None
         shipped = package_share("scara_driver_sim") / "config" / "scenarios"
         path = shipped / "static_aruco.yaml" if not scenario_file else \
             shipped / f"{scenario_file}.yaml" if "/" not in scenario_file and not scenario_file.endswith(".yaml") \
@@ -123,17 +133,28 @@ class ScaraDriverNode(DriverCommands, Node):
                                f"renderer {self.world.renderer}")
 
     def _create_interfaces(self) -> None:
-        self.create_command_interfaces()
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
-        self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        if self.twin:
+            self.create_subscription(JointState, "/joint_states", self._on_robot_joints, 10)
+        else:
+            self.create_command_interfaces()
+            self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+            self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self._image_pubs = [self.create_publisher(type_, f"/stereo/{side}/{name}", qos_profile_sensor_data)
                             for side in ("left", "right")
                             for name, type_ in (("image_raw", Image), ("camera_info", CameraInfo))]
         self._target_pub = self.create_publisher(PoseStamped, "/sim/target_pose", 10)
         self._camera_pose_pubs = [self.create_publisher(PoseStamped, f"/sim/{side}_camera_pose", 10)
                                   for side in ("left", "right")]
-        self.create_service(SetBool, "/scara/gripper", self._on_gripper)
+        if not self.twin:
+            self.create_service(SetBool, "/scara/gripper", self._on_gripper)
         self.create_service(Trigger, "/sim/reset", self._on_reset)
+
+    def _on_robot_joints(self, msg: JointState) -> None:
+        try:
+            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
+            self._twin_q = np.array([msg.position[i] for i in order])
+        except (ValueError, IndexError):
+            self.get_logger().warn("joint_states without the SCARA's joints", throttle_duration_sec=2.0)
 
     def _watchdog_now(self) -> float:
         return self.world.time if self.time_mode == "lockstep" else time.monotonic()
@@ -213,7 +234,8 @@ class ScaraDriverNode(DriverCommands, Node):
             world.step(zero)
             if np.abs(world.joint_state()[1]).max() < REST_VELOCITY:
                 break
-        self._publish_joint_state()
+        if not self.twin:
+            self._publish_joint_state()
 
     def _pipeline_connected(self) -> bool:
         images_seen = not self.publish_images or self._image_pubs[0].get_subscription_count() > 0
@@ -242,10 +264,15 @@ class ScaraDriverNode(DriverCommands, Node):
             if pending_frame is not None and now >= pending_frame + self.scenario.latency - FRAME_EPSILON:
                 self._apply_answer(pending_frame)
                 pending_frame = None
-            q, _ = self.world.joint_state()
-            self.world.step(self.gate.output(q, self._watchdog_now(), dt))
-            self._clock_pub.publish(ClockMsg(clock=to_time_msg(self.world.time)))
-            if self.world.time >= next_joint_state - FRAME_EPSILON:
+            if self.twin and self._twin_q is not None:
+                self.world.follow(self._twin_q)
+            elif self.twin:
+                self.world.step(np.zeros(len(self.kinematics.joint_names)))
+            else:
+                q, _ = self.world.joint_state()
+                self.world.step(self.gate.output(q, self._watchdog_now(), dt))
+                self._clock_pub.publish(ClockMsg(clock=to_time_msg(self.world.time)))
+            if not self.twin and self.world.time >= next_joint_state - FRAME_EPSILON:
                 self._publish_joint_state()
                 next_joint_state += self.joint_state_period
             elapsed_wall = time.monotonic() - wall_start
@@ -283,10 +310,11 @@ class ScaraDriverNode(DriverCommands, Node):
             self.gate.submit(answer, self._watchdog_now())
 
     def _publish_frame(self, now: float) -> None:
-        stamp = to_time_msg(now)
+        stamp = self.get_clock().now().to_msg() if self.twin else to_time_msg(now)
         self._frames += 1
-        self._clock_pub.publish(ClockMsg(clock=stamp))
-        self._publish_joint_state()
+        if not self.twin:
+            self._clock_pub.publish(ClockMsg(clock=stamp))
+            self._publish_joint_state()
         left_pose, right_pose = self.world.camera_poses()
         for publisher, pose in zip(self._camera_pose_pubs, (left_pose, right_pose)):
             publisher.publish(pose_msg(pose, stamp))

@@ -240,6 +240,12 @@ class SimWorld:
         self._call("stepSimulation")
         self.time += self.physics_period
 
+    def follow(self, q: np.ndarray) -> None:
+        """Put the robot at joints ``q`` (a real robot's, for the camera twin) and advance one physics period."""
+        for index, value in zip(self.joint_indices, q):
+            self._call("resetJointState", self.robot_id, index, float(value), 0.0)
+        self.step(np.zeros(len(self.joint_indices)))
+
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities in the kinematics' order."""
         states = self._call("getJointStates", self.robot_id, self.joint_indices)
