@@ -27,7 +27,10 @@ setup(
             'ibvs_table1 = ibvs_bringup.table1:main',
             'ibvs_inspect = ibvs_bringup.inspect_cli:main',
             'ibvs_record = ibvs_bringup.recorder:main',
-            'ibvs_bag = ibvs_bringup.bag_tool:main'
+            'ibvs_bag = ibvs_bringup.bag_tool:main',
+            'ibvs_fault_injector = ibvs_bringup.fault_injector:main',
+            'ibvs_safety_trials = ibvs_bringup.safety_trials:main',
+            'ibvs_fault_suite = ibvs_bringup.fault_suite:main'
         ],
     },
 )

@@ -84,11 +84,30 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  tuple(controller)),
         *driver_nodes(args, scenario),
         NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",), 2,
-                 camera),
+                 camera + fault_remaps(args)),
+        *fault_nodes(args),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
                  ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}")),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig))))
+
+
+def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
+    """With ``--fault``: stereo_camera reads the fault injector's output instead of the driver's images."""
+    if not args.fault:
+        return ()
+    return tuple(item for side in ("left", "right") for name in ("image_raw", "camera_info")
+                 for item in ("-r", f"/stereo/{side}/{name}:=/faults/{side}/{name}"))
+
+
+def fault_nodes(args: argparse.Namespace) -> tuple[NodeSpec, ...]:
+    """The fault injector with the ``--fault NAME=VALUE`` parameters, active from ``--fault-start`` (image
+    time) for ``--fault-duration`` s."""
+    if not args.fault:
+        return ()
+    parameters = [item for fault in args.fault for item in ("-p", fault.replace("=", ":=", 1))]
+    parameters += ["-p", f"start_s:={args.fault_start}", "-p", f"duration_s:={args.fault_duration}"]
+    return (NodeSpec("fault_injector", "ibvs_bringup", "ibvs_fault_injector", (), 2, tuple(parameters)),)
 
 
 def feedforward(args: argparse.Namespace) -> bool:
@@ -226,6 +245,7 @@ def run_trial(args: argparse.Namespace) -> dict:
         profile = with_recorder(profile, record_topics(args.record), out / "recording.mcap")
     log = open(out / "nodes.log", "w")
     report: dict = {"scenario": scenario.name, "task": args.task, "backend": args.backend, "mode": args.mode,
+                    "faults": args.fault or [], "fault_window_s": [args.fault_start, args.fault_duration],
                     "estimator": args.estimator,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "time_mode": args.time_mode, "success": False}
@@ -357,7 +377,7 @@ def _step_series(monitor: Monitor, count: int) -> dict:
     velocities = np.array(monitor.step_velocities[-count:])
     mount = StereoRig().flange_to_left
     twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
-                       for q, qdot in zip(joints, velocities)])
+                       if np.isfinite(q).all() else np.full(6, np.nan) for q, qdot in zip(joints, velocities)])
     pixels = [np.full((4, 4), np.nan) if p is None else p for p in monitor.step_pixels[-count:]]
     return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),
             "camera_twist": twists.round(5).tolist(),
@@ -396,6 +416,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--wall-timeout", type=float, default=900.0, help="wall seconds for the whole task")
     parser.add_argument("--tolerance-mm", type=float, default=2.0)
     parser.add_argument("--tolerance-deg", type=float, default=2.0)
+    parser.add_argument("--fault", action="append", metavar="NAME=VALUE",
+                        help="inject a fault into the image stream (ibvs_fault_injector parameter; repeatable)")
+    parser.add_argument("--fault-start", type=float, default=3.0, help="image time at which the faults start (s)")
+    parser.add_argument("--fault-duration", type=float, default=2.0, help="how long they last (s; < 0: to the end)")
     parser.add_argument("--domain-id", type=int, default=None)
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to OUT/recording.mcap: 'default' or comma-separated topics")

@@ -160,7 +160,7 @@ def plot_scenario(scenario: str, runs: list[dict], path: Path) -> None:
 
     kinematics = ScaraKinematics()
     reports = {r["case"]: json.loads(Path(r["report"]).read_text()) for r in runs
-               if r["scenario"] == scenario and r["seed"] == min(x["seed"] for x in runs)}
+               if r["scenario"] == scenario and r["seed"] == min(x["seed"] for x in runs) and r["report"]}
     figure = plt.figure(figsize=(16, 10))
     axes = [figure.add_subplot(2, 3, i + 1) for i in range(5)] + [figure.add_subplot(2, 3, 6, projection="3d")]
     focus = "stereo_ekf" if "stereo_ekf" in reports else next(iter(reports))
@@ -216,6 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--converge-px", type=float, default=1.5)
     parser.add_argument("--full-size", dest="small", action="store_false", help="640x480 images (slower)")
     parser.add_argument("--verge-angle", type=float, default=0.0, help="toe-in of the rig (rad); 0 = parallel")
+    parser.add_argument("--resume", action="store_true", help="keep the trials already in OUT/runs, run the rest")
     parser.add_argument("--report-only", action="store_true",
                         help="rebuild the report from the trials already in OUT/runs (current metrics)")
     parser.add_argument("--out", type=Path, default=Path("results/table1"))
@@ -236,8 +237,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         bar = "#" * (20 * (index - 1) // len(trials))
         print(f"[{bar:<20}] {index}/{len(trials)} {case} on {scenario.stem}, seed {seed}{eta}", flush=True)
         folder = args.out / "runs" / f"{scenario.stem}_{case}_s{seed}"
-        run = run_summary(case, scenario.stem, seed, folder, args.converge_px) if args.report_only else \
-            run_one(case, scenario, seed, args, folder)
+        done = (folder / "report.json").is_file() and (args.report_only or args.resume)
+        try:
+            run = run_summary(case, scenario.stem, seed, folder, args.converge_px) if done else \
+                run_one(case, scenario, seed, args, folder)
+        except Exception as exc:  # one broken trial is reported, the benchmark goes on
+            run = {"case": case, "scenario": scenario.stem, "seed": seed, "success": False,
+                   "error": f"{type(exc).__name__}: {exc}", "convergence_time_s": None, "tracking_rms_px": None,
+                   "tracking_max_px": None, "initial_camera_linear_speed_m_s": float("nan"),
+                   "initial_camera_angular_speed_rad_s": float("nan"), "joint_limit_violations": None,
+                   "proportional_lag_px": None, "time_optimal_bound_s": None, "wall_time_s": None,
+                   "duration_s": None, "report": ""}
         runs.append(run)
         print(f"    convergence {run['convergence_time_s']} s, tracking RMS {run['tracking_rms_px']} px, "
               f"{'ok' if run['success'] else 'FAILED'}", flush=True)

@@ -13,6 +13,7 @@ import threading
 from typing import Callable, Sequence
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -28,9 +29,10 @@ STARTUP_ERROR_EXIT_CODE = 2
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code.
 
-    A ``ValueError`` while creating the node (a bad parameter, calibration or scenario file; the
-    product's input errors are ValueErrors that name the bad item) ends the process with one clear
-    line on stderr and exit code 2 instead of a traceback.
+    A ``ValueError`` while creating the node (a bad calibration or scenario file; the product's input
+    errors are ValueErrors that name the bad item) or a parameter out of its range or of the wrong type
+    (rclpy's ``ParameterException``) ends the process with one clear line on stderr and exit code 2
+    instead of a traceback.
     """
     apply_ros_environment()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -42,7 +44,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     try:
         try:
             node = make_node()
-        except ValueError as exc:
+        except (ValueError, ParameterException) as exc:
             print(f"start-up failed: {exc}", file=sys.stderr, flush=True)
             return STARTUP_ERROR_EXIT_CODE
         executor.add_node(node)

@@ -1,0 +1,104 @@
+"""``ibvs_fault_suite``: each image-stream fault through the real node graph, with what it did to the servo.
+
+Every case is an ``ibvs_pick_place --task track`` trial. The fault injector is active from ``--fault-start``
+for ``--fault-duration`` s of image time, then the fault clears. The delay and jitter cases run in
+realtime (a delay means nothing while lockstep holds the sim); the others run in lockstep.
+
+Reported per case:
+- the states the controller went through (LOST while the target was unusable);
+- whether it converged again after the fault (the last time it entered its band, and the final error);
+- joint-limit violations;
+- with ``--estimator``, the prediction's effect under drops and delay.
+
+Writes ``OUT/fault_suite.md`` and ``OUT/fault_suite.json``. ``--short`` runs three cases (the CI form).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from ibvs_bringup.pick_and_place import build_parser, run_trial
+from ibvs_bringup.trial_metrics import json_ready
+from ibvs_common.files import write_atomically
+
+CASES = {
+    "frame_drops_20pct": (("drop_rate=0.2",), "lockstep", "servo goes on between frames; converges"),
+    "frame_drops_60pct": (("drop_rate=0.6",), "lockstep", "slower, converges"),
+    "delay_100ms_jitter_30ms": (("delay_s=0.1", "jitter_s=0.03"), "realtime", "converges (lag in the loop)"),
+    "left_right_desync_2_frames": (("desync_frames=2",), "lockstep", "depth error while moving; converges"),
+    "image_noise_8": (("noise_std=8.0",), "lockstep", "converges, noisier features"),
+    "blur_2px": (("blur_sigma=2.0",), "lockstep", "converges"),
+    "lighting_drop_to_30pct": (("brightness=0.3",), "lockstep", "LOST or slower while dark; recovers"),
+    "partial_occlusion_30pct": (("occlusion=0.3",), "lockstep", "LOST while occluded (zero motion); recovers"),
+    "target_leaves_view": (("blank=true",), "lockstep", "LOST (zero motion); recovers when it is back"),
+}
+SHORT = ("frame_drops_20pct", "delay_100ms_jitter_30ms", "target_leaves_view")
+
+
+def run_case(name: str, args: argparse.Namespace) -> dict:
+    """One fault case; returns its summary."""
+    faults, time_mode, expected = CASES[name]
+    out = args.out / name
+    argv = ["--task", "track", "--small", "--duration", str(args.duration), "--time-mode", time_mode,
+            "--scenario", args.scenario, "--estimator", args.estimator, "--out", str(out),
+            "--fault-start", str(args.fault_start), "--fault-duration", str(args.fault_duration)]
+    for fault in faults:
+        argv += ["--fault", fault]
+    report = run_trial(build_parser().parse_args(argv))
+    write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
+    series = report.get("series", {})
+    errors = series.get("max_point_error_px", [])
+    return {"case": name, "faults": list(faults), "time_mode": time_mode, "expected": expected,
+            "states": report.get("states", []), "went_lost": "LOST" in report.get("states", []),
+            "converged_after_s": report.get("convergence_time_s"), "final_max_error_px": errors[-1] if errors else None,
+            "joint_limit_violations": report.get("joint_limit_violations"), "dead_nodes": report.get("dead_nodes"),
+            "ok": bool(report.get("success")) and (errors[-1] if errors else 1e9) < args.recovered_px,
+            "error": report.get("error")}
+
+
+def markdown(rows: list[dict], args: argparse.Namespace) -> str:
+    """The suite's table."""
+    lines = [f"# Fault suite ({args.scenario}, estimator {args.estimator}, faults from {args.fault_start} s for "
+             f"{args.fault_duration} s of a {args.duration} s trial)", "",
+             "| fault | mode | expected | states | converged after (s) | final max error (px) | "
+             "joint-limit violations | ok |", "|---|---|---|---|---|---|---|---|"]
+    for row in rows:
+        final = row["final_max_error_px"]
+        lines.append(f"| {row['case']} | {row['time_mode']} | {row['expected']} | {' → '.join(row['states'])} | "
+                     f"{row['converged_after_s']} | {'n/a' if final is None else f'{final:.2f}'} | "
+                     f"{row['joint_limit_violations']} | {'yes' if row['ok'] else 'NO'} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point; exit code 1 when a case did not end converged."""
+    parser = argparse.ArgumentParser(prog="ibvs_fault_suite", description=__doc__.splitlines()[0])
+    parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all")
+    parser.add_argument("--short", action="store_true", help=f"the CI form: {', '.join(SHORT)}")
+    parser.add_argument("--scenario", default="static_aruco")
+    parser.add_argument("--estimator", default="none", choices=("none", "kf", "ekf", "rls"))
+    parser.add_argument("--duration", type=float, default=12.0)
+    parser.add_argument("--fault-start", type=float, default=3.0)
+    parser.add_argument("--fault-duration", type=float, default=2.0)
+    parser.add_argument("--recovered-px", type=float, default=3.0, help="final max point error of a recovery")
+    parser.add_argument("--out", type=Path, default=Path("results/fault_suite"))
+    args = parser.parse_args(argv)
+    names = list(SHORT) if args.short else args.case or list(CASES)
+    rows = []
+    for index, name in enumerate(names, 1):
+        print(f"[{index}/{len(names)}] {name}", flush=True)
+        rows.append(run_case(name, args))
+        print(f"    states {' -> '.join(rows[-1]['states'])}; final error {rows[-1]['final_max_error_px']} px; "
+              f"{'ok' if rows[-1]['ok'] else 'NOT RECOVERED'}", flush=True)
+    write_atomically(args.out / "fault_suite.json", json.dumps(json_ready(rows), indent=1))
+    report = markdown(rows, args)
+    write_atomically(args.out / "fault_suite.md", report)
+    print(report)
+    return 0 if all(row["ok"] for row in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

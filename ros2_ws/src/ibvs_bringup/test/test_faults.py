@@ -1,0 +1,69 @@
+"""Faults in the running pipeline: the short fault suite, and a controller killed mid-motion and restarted."""
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import yaml
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import SetBool
+
+from ibvs_bringup.sim_setpoint import scenario_setpoint
+from ibvs_common.paths import package_share
+from ibvs_common.testing import node_process, wait_for_nodes, wait_until
+from ibvs_controller.setpoint import save_setpoint
+
+
+def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_the_view(ros_env, tmp_path):
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.fault_suite", "--short", "--duration", "10",
+                             "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=900)
+    rows = {row["case"]: row for row in json.loads((tmp_path / "fault_suite.json").read_text())}
+    assert result.returncode == 0, result.stdout[-3000:]
+    assert all(row["ok"] and row["joint_limit_violations"] == 0 for row in rows.values()), rows
+    assert rows["target_leaves_view"]["went_lost"], "a target out of view is reported LOST"
+    assert (tmp_path / "fault_suite.md").read_text().count("| yes |") == 3
+
+
+def enable(probe, value):
+    client = probe.create_client(SetBool, "/ibvs/enable")
+    assert wait_until(probe, client.service_is_ready, 30.0)
+    future = client.call_async(SetBool.Request(data=value))
+    assert wait_until(probe, future.done, 10.0)
+    return future.result().success
+
+
+def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_enabled(ros_env, probe, tmp_path):
+    scenario = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+    setpoint, _, parameters, _ = scenario_setpoint(scenario, 0.12)
+    save_setpoint(setpoint, tmp_path / "setpoint.yaml")
+    params = tmp_path / "controller.yaml"
+    params.write_text(yaml.safe_dump({"ibvs_controller": {"ros__parameters": {
+        "setpoint_file": str(tmp_path / "setpoint.yaml"), "target_model": "aruco", **parameters}}}))
+    joints, status = [], []
+    probe.create_subscription(JointState, "/joint_states", joints.append, 50)
+    probe.create_subscription(String, "/ibvs/status", lambda m: status.append(m.data), 50)
+    controller_args = ["--params-file", str(params)]
+    speed = lambda: float(np.abs(joints[-1].velocity).max()) if joints else 0.0
+    with node_process("scara_driver_sim", "scara_driver_node", ros_env, ["-p", "renderer:=tiny"]), \
+            node_process("stereo_camera", "stereo_camera_node", ros_env), \
+            node_process("feature_tracker", "feature_tracker_node", ros_env):
+        with node_process("ibvs_controller", "ibvs_controller_node", ros_env, controller_args) as controller:
+            assert not wait_for_nodes(probe, ["/scara_driver", "/stereo_camera", "/feature_tracker",
+                                              "/ibvs_controller"], 60.0)
+            assert wait_until(probe, lambda: bool(status), 60.0), controller.lines
+            assert enable(probe, True)
+            assert wait_until(probe, lambda: speed() > 0.05, 30.0), "the servo moves the robot"
+            os.killpg(controller.pid, signal.SIGKILL)
+            killed_at = len(joints)
+            assert wait_until(probe, lambda: len(joints) > killed_at + 30, 10.0)
+            assert speed() < 0.01, "the driver's watchdog stopped the robot after the controller died"
+        with node_process("ibvs_controller", "ibvs_controller_node", ros_env, controller_args) as restarted:
+            count = len(status)
+            assert wait_until(probe, lambda: len(status) > count + 5, 60.0), restarted.lines
+            assert set(status[count:]) == {"IDLE"}, "a restarted controller does not resume by itself"
+            assert speed() < 0.01
+            assert enable(probe, True)
+            assert wait_until(probe, lambda: speed() > 0.05, 30.0), "it resumes when enabled again"
