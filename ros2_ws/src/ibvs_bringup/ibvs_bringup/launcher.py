@@ -67,10 +67,15 @@ def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Prof
 
 
 def record_topics(value: str) -> list[str]:
-    """``--record`` value: ``default`` (the recorder's topic set) or comma-separated topic names."""
+    """``--record`` value: comma-separated topic names, where ``default`` stands for the recorder's set."""
     from ibvs_bringup.recorder import DEFAULT_TOPICS
 
-    return list(DEFAULT_TOPICS) if value == "default" else [t.strip() for t in value.split(",") if t.strip()]
+    topics: list[str] = []
+    for item in (t.strip() for t in value.split(",")):
+        for topic in (DEFAULT_TOPICS if item == "default" else [item] if item else []):
+            if topic not in topics:
+                topics.append(topic)
+    return topics
 
 
 def resolve_package_file(reference: str) -> Path:

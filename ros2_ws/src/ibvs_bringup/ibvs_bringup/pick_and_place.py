@@ -11,7 +11,8 @@ and the command stamped with it, both received here). Exit code 0 on success.
 
 ``--task track`` servoes on the (moving) part for ``--duration`` sim seconds without grasping and reports
 convergence time and tracking error (:mod:`ibvs_bringup.trial_metrics`) against the proportional lag
-``f v / (Z lambda)``; success: converged, no joint-limit violation. ``--estimator`` picks the target
+``f v / (Z lambda)``; success: converged, no joint-limit violation. On a conveyor the figures cover the
+first pass (until the part is put back at the start). ``--estimator`` picks the target
 predictor's estimator; with one other than ``none`` the controller servoes on its prediction with the
 feed-forward of Eq. 30 (``--no-feedforward`` keeps it off); ``--integral-gain`` sets Eq. 31's mu.
 """
@@ -340,9 +341,12 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
 
     wait_until(node, lambda: monitor.sim_time - enabled_at > args.duration or monitor.state.startswith("FAULT")
                or bool(pipeline.dead()), args.wall_timeout)
-    steps = np.array([s for s in monitor.steps if s[0] >= enabled_at]).reshape(-1, 4)
-    figures = tracking_figures(steps[:, 0] - enabled_at, steps[:, 1], steps[:, 2], args.converge_px)
     spec = load_scenario(scenario)
+    window_end = spec.path.length / spec.path.speed if spec.path.type == "conveyor" and spec.path.speed > 0 \
+        else float("inf")
+    selected = [k for k, step in enumerate(monitor.steps) if enabled_at <= step[0] < window_end]
+    steps = np.array([monitor.steps[k] for k in selected]).reshape(-1, 4)
+    figures = tracking_figures(steps[:, 0] - enabled_at, steps[:, 1], steps[:, 2], args.converge_px)
     depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
     gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
     kinematics = ScaraKinematics()
@@ -350,6 +354,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     report |= figures.as_dict() | {
         "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
         "dead_nodes": pipeline.dead(), "steps": len(steps), "duration_s": args.duration,
+        "metric_window_end_s": None if not np.isfinite(window_end) else window_end - enabled_at,
         "part_speed_m_s": spec.path.speed,
         "feature_depth_m": depth, "gain": gain,
         "proportional_lag_px": proportional_lag_px(spec.camera.fx, spec.path.speed, depth, gain),
@@ -359,26 +364,28 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         "limited_steps": dict(Counter(limit for limit in monitor.limited if not limit.startswith("none"))),
         "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),
                    "mean_point_error_px": steps[:, 2].round(3).tolist(),
-                   **_step_series(monitor, len(steps))}}
+                   **_step_series(monitor, selected)}}
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 
 
-def _step_series(monitor: Monitor, count: int) -> dict:
+def _step_series(monitor: Monitor, selected: list[int]) -> dict:
     """Joint positions and velocities, measured feature pixels (u_l, v_l, u_r, v_r per feature) and the camera
-    twist (left rectified camera, from forward kinematics) at each of the last ``count`` servo steps."""
-    if count == 0:
+    twist (left rectified camera, from forward kinematics) at the ``selected`` servo steps."""
+    if not selected:
         return {}
     from ibvs_controller.total_jacobian import flange_to_camera_twist
     from scara_description.stereo_rig import StereoRig
 
     kinematics = ScaraKinematics()
-    joints = np.array(monitor.step_joints[-count:])
-    velocities = np.array(monitor.step_velocities[-count:])
+    joints = np.array([monitor.step_joints[k] for k in selected])
+    velocities = np.array([monitor.step_velocities[k] for k in selected])
     mount = StereoRig().flange_to_left
     twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
                        if np.isfinite(q).all() else np.full(6, np.nan) for q, qdot in zip(joints, velocities)])
-    pixels = [np.full((4, 4), np.nan) if p is None else p for p in monitor.step_pixels[-count:]]
+    count = next((len(monitor.step_pixels[k]) for k in selected if monitor.step_pixels[k] is not None), 4)
+    pixels = [np.full((count, 4), np.nan) if monitor.step_pixels[k] is None else monitor.step_pixels[k]
+              for k in selected]
     return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),
             "camera_twist": twists.round(5).tolist(),
             "feature_pixels": [np.asarray(p).round(2).tolist() for p in pixels]}

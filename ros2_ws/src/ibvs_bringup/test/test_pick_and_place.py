@@ -37,3 +37,25 @@ def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(
     assert report["final_error_px"] < 1.5 and not report["dead_nodes"] and not report["unclean_stops"]
     log = (tmp_path / "nodes.log").read_text()
     assert "firmware emulator:" in log and "serial backend on" in log
+
+
+def track(ros_env, tmp_path, estimator):
+    out = tmp_path / estimator
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--task", "track", "--scenario",
+                             "circular", "--small", "--renderer", "tiny", "--estimator", estimator, "--duration", "10",
+                             "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=600)
+    assert (out / "report.json").is_file(), result.stdout + result.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert result.returncode == 0, result.stdout + (out / "nodes.log").read_text()[-3000:]
+    assert report["joint_limit_violations"] == 0 and report["convergence_time_s"] is not None
+    return report
+
+
+def test_proportional_ibvs_lags_as_f_v_over_z_lambda_and_ekf_prediction_removes_the_lag(ros_env, tmp_path):
+    plain = track(ros_env, tmp_path, "none")
+    lag = plain["proportional_lag_px"]
+    assert 20.0 < lag < 35.0
+    assert 0.6 * lag < plain["tracking_rms_px"] < 1.3 * lag, plain["tracking_rms_px"]
+    predicted = track(ros_env, tmp_path, "ekf")
+    assert predicted["feedforward"] and predicted["tracking_rms_px"] < 0.3 * lag, predicted["tracking_rms_px"]
+    assert any(s.get("estimator") == "ekf" for s in predicted["predictor_status"])
