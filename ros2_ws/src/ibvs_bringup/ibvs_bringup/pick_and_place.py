@@ -88,7 +88,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  camera + fault_remaps(args)),
         *fault_nodes(args),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
-                 ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}")),
+                 ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}") +
+                 (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig))))
 
@@ -419,6 +420,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
     parser.add_argument("--clearance", type=float, default=0.12, help="servo height above the grasp (m)")
+    parser.add_argument("--row-tolerance", type=float, default=None,
+                        help="the tracker's epipolar row tolerance (px; default: its config)")
     parser.add_argument("--timeout", type=float, default=60.0, help="sim seconds for the whole task")
     parser.add_argument("--wall-timeout", type=float, default=900.0, help="wall seconds for the whole task")
     parser.add_argument("--tolerance-mm", type=float, default=2.0)

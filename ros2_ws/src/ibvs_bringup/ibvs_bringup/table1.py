@@ -12,7 +12,9 @@ joints need from the start pose to the servo pose at their velocity limits.
 
 Writes ``--out``/``table1.md`` (the report), ``table1.json`` (or ``--json``), one PNG per scenario and
 each trial's ``report.json`` under ``runs/``; ``--report-only`` rebuilds all of it from those reports.
-``--verge-angle`` runs the trials with a toed-in rig (calibration files from the scenario's ground truth).
+``--verge-angle`` runs the trials with a toed-in rig (calibration files from the scenario's ground truth) and
+the tracker's row tolerance at 3 px: left and right see a verged marker in different perspective, so
+their corner errors (up to 0.9 px at 320x240) no longer cancel in the row difference as in a parallel rig.
 """
 from __future__ import annotations
 
@@ -39,6 +41,7 @@ CASES = {"mono": ("mono", "none"), "stereo": ("stereo", "none"), "stereo_kf": ("
 CASE_LABELS = {"mono": "Monocular IBVS", "stereo": "stereo IBVS", "stereo_kf": "stereo IBVS + KF",
                "stereo_ekf": "stereo IBVS + EKF", "stereo_rls": "stereo IBVS + RLS"}
 DEFAULT_SCENARIOS = ("static_aruco", "linear", "circular", "figure_eight", "conveyor")
+VERGED_ROW_TOLERANCE_PX = 3.0
 PAPER_TABLE1 = {"mono": (13.8, 18, 95, 170), "stereo": (4.5, 25, 70, 115), "stereo_kf": (3.6, 8.5, 46, 55),
                 "stereo_ekf": (2.8, 5, 38, 35), "stereo_rls": (3.8, 10, 69, 73)}
 
@@ -69,6 +72,8 @@ def run_one(case: str, scenario: Path, seed: int, args: argparse.Namespace, out:
             "--duration", str(args.duration), "--out", str(out), "--converge-px", str(args.converge_px)]
     if args.small:
         argv.append("--small")
+    if args.verge_angle > 0.0:
+        argv += ["--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]
     report = run_trial(build_parser().parse_args(argv))
     write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
     return run_summary(case, scenario.stem, seed, out, args.converge_px)

@@ -40,3 +40,16 @@ def test_proportional_lag_and_strict_json():
     text = json.dumps(json_ready({"a": float("nan"), "b": [np.float64(1.5), np.int64(2), float("inf")]}),
                       allow_nan=False)
     assert json.loads(text) == {"a": None, "b": [1.5, 2, None]}
+
+
+def test_record_topics_expand_default_and_the_recorder_is_stopped_last():
+    from ibvs_bringup.launcher import Profile, record_topics, with_recorder
+    from ibvs_bringup.recorder import DEFAULT_TOPICS
+
+    topics = record_topics("default,/stereo/left/image_rect, /joint_states")
+    assert topics[:len(DEFAULT_TOPICS)] == DEFAULT_TOPICS and topics[-1] == "/stereo/left/image_rect"
+    assert len(topics) == len(set(topics))
+    profile = with_recorder(Profile("p", "d", True), ["/a", "/b"], "x.mcap")
+    recorder = profile.nodes[-1]
+    assert recorder.executable == "ibvs_record" and recorder.stop_rank == 3
+    assert "topics:=['/a', '/b']" in recorder.arguments
