@@ -2,7 +2,8 @@
 
 Every case is an ``ibvs_pick_place --task track`` trial. The fault injector is active from ``--fault-start``
 for ``--fault-duration`` s of image time, then the fault clears. The delay and jitter cases run in
-realtime (a delay means nothing while lockstep holds the sim); the others run in lockstep.
+realtime, and so do the frame drops: in lockstep the driver re-sends a frame nobody answered, so a drop
+would cost wall time only. The others run in lockstep.
 
 Reported per case:
 - the states the controller went through (LOST while the target was unusable);
@@ -25,8 +26,8 @@ from ibvs_bringup.trial_metrics import json_ready
 from ibvs_common.files import write_atomically
 
 CASES = {
-    "frame_drops_20pct": (("drop_rate=0.2",), "lockstep", "servo goes on between frames; converges"),
-    "frame_drops_60pct": (("drop_rate=0.6",), "lockstep", "slower, converges"),
+    "frame_drops_20pct": (("drop_rate=0.2",), "realtime", "servo goes on between frames; converges"),
+    "frame_drops_60pct": (("drop_rate=0.6",), "realtime", "slower, converges"),
     "delay_100ms_jitter_30ms": (("delay_s=0.1", "jitter_s=0.03"), "realtime", "converges (lag in the loop)"),
     "left_right_desync_2_frames": (("desync_frames=2",), "lockstep", "depth error while moving; converges"),
     "image_noise_8": (("noise_std=8.0",), "lockstep", "converges, noisier features"),
@@ -67,8 +68,9 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
              "joint-limit violations | ok |", "|---|---|---|---|---|---|---|---|"]
     for row in rows:
         final = row["final_max_error_px"]
+        converged = row["converged_after_s"]
         lines.append(f"| {row['case']} | {row['time_mode']} | {row['expected']} | {' → '.join(row['states'])} | "
-                     f"{row['converged_after_s']} | {'n/a' if final is None else f'{final:.2f}'} | "
+                     f"{'n/a' if converged is None else f'{converged:.2f}'} | {'n/a' if final is None else f'{final:.2f}'} | "
                      f"{row['joint_limit_violations']} | {'yes' if row['ok'] else 'NO'} |")
     return "\n".join(lines) + "\n"
 
