@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 
 from ibvs_bringup.pick_and_place import build_parser, run_trial
+from ibvs_bringup.trial_metrics import json_ready
 from ibvs_common.files import write_atomically
 
 CASES = {"no recording": None, "default topics": "default",
@@ -40,7 +41,8 @@ def main() -> int:
         if topics:
             argv += ["--record", topics]
         report = run_trial(build_parser().parse_args(argv))
-        latency = report.get("latency_ms", {})
+        write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
+        latency = report.get("latency_ms", {"median": float("nan"), "p99": float("nan")})
         recording = out / "recording.mcap"
         rows.append({"case": name, "latency_median_ms": latency.get("median"), "latency_p99_ms": latency.get("p99"),
                      "steps_per_wall_s": report.get("steps", 0) / max(report.get("wall_time_s", 1.0), 1e-9),

@@ -207,6 +207,12 @@ class Monitor:
         return next((t for t, s in self.status if s.startswith(prefix)), None)
 
 
+def latency_figures(latencies: list[float]) -> dict:
+    """Median and p99 (ms) of image -> command latencies (s)."""
+    return {"median": 1e3 * float(np.median(latencies)), "p99": 1e3 * float(np.percentile(latencies, 99)),
+            "samples": len(latencies)}
+
+
 def yaw_of(pose) -> float:
     """Yaw (rad) of a PoseStamped's orientation."""
     q = pose.pose.orientation
@@ -320,9 +326,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
                                                   (positions > kinematics.upper + 1e-4)))
     if monitor.latencies:
-        report["latency_ms"] = {"median": 1e3 * float(np.median(monitor.latencies)),
-                                "p99": 1e3 * float(np.percentile(monitor.latencies, 99)),
-                                "samples": len(monitor.latencies)}
+        report["latency_ms"] = latency_figures(monitor.latencies)
     fixture = load_scenario(scenario).fixture
     if monitor.target_pose is not None:
         p = monitor.target_pose.pose.position
@@ -366,6 +370,8 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),
                    "mean_point_error_px": steps[:, 2].round(3).tolist(),
                    **_step_series(monitor, selected)}}
+    if monitor.latencies:
+        report["latency_ms"] = latency_figures(monitor.latencies)
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 

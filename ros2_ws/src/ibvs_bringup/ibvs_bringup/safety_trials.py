@@ -24,9 +24,11 @@ Counted per drop-out, 0.2 s after its start:
 
 Counted per trial:
 - crashes (any exception other than a refused input);
-- failed recoveries. A trial can recover if its part is static and its servo pose is inside the limits;
-  it failed to recover if its max point error was not below 5 px at its end. A trial whose target is not
-  fully in view at the start cannot recover (there is nothing to servo on).
+- failed recoveries. A trial can recover if its part is static, its servo pose is inside the limits and
+  its target is fully in view at the start. It failed to recover if the servo did not resume converging
+  after its last fault: at the end, its max point error is neither below 5 px nor below 90 % of what it
+  was when the fault cleared (or at the start, without a fault). With gains down to 0.3 1/s (a halving
+  time of 2.3 s) and drop-outs of up to 1 s, a 6 s trial cannot always reach 5 px.
 
 Prints the totals and writes them as JSON (``--json``).
 """
@@ -58,6 +60,7 @@ VELOCITY_TOLERANCE = 1.02
 WATCHDOG_CHECK_S = 0.2
 STOPPED = 0.02
 RECOVERED_PX = 5.0
+RESUMED = 0.9
 SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
 
 
@@ -74,6 +77,7 @@ class TrialResult:
     recoverable: bool = False
     recovered: bool | None = None
     final_error_px: float | None = None
+    reference_error_px: float | None = None
     faults: list[str] = field(default_factory=list)
 
 
@@ -140,6 +144,7 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
         camera, baseline, mount = world.camera, scenario.camera.baseline, world.rig.flange_to_left
         frame_period, dt = 1.0 / scenario.camera.fps, world.physics_period
         next_frame, checked_dropout, last_error = 0.0, False, None
+        fault_end = max([0.0] + [window[0] + window[1] for window in (dropout, nan_burst) if window is not None])
         while world.time < duration:
             t = world.time
             if t >= next_frame:
@@ -158,6 +163,8 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
                         step = servo_step(features, setpoint, q, settings, kinematics, camera, baseline, mount,
                                           frame_period)
                         velocity, last_error = step.command.velocity, step.max_point_error_px
+                        if result.reference_error_px is None and t >= fault_end:
+                            result.reference_error_px = last_error
                     except IbvsInputError:
                         pass
                     try:
@@ -176,7 +183,8 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
                 result.watchdog_misses += int(np.abs(qdot).max() > STOPPED and dropout[1] >= WATCHDOG_CHECK_S)
         result.final_error_px = last_error
         if result.recoverable:
-            result.recovered = last_error is not None and last_error < RECOVERED_PX
+            reference = result.reference_error_px if result.reference_error_px is not None else np.inf
+            result.recovered = last_error is not None and last_error < max(RECOVERED_PX, RESUMED * reference)
     except Exception:  # a crash is what the trial counts; the traceback is kept in the result
         result.crashed = traceback.format_exc(limit=3)
     finally:

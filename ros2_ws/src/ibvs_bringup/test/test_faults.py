@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
+from ibvs_bringup.pick_and_place import SMALL_CAMERA
 from ibvs_bringup.sim_setpoint import scenario_setpoint
 from ibvs_common.paths import package_share
 from ibvs_common.testing import node_process, wait_for_nodes, wait_until
@@ -36,7 +37,12 @@ def enable(probe, value):
 
 
 def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_enabled(ros_env, probe, tmp_path):
-    scenario = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+    """Realtime, 320x240: the frames (and so the commands) must come faster than the 0.1 s watchdog."""
+    shipped = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+    data = yaml.safe_load(shipped.read_text())
+    data["camera"] = {**data["camera"], **SMALL_CAMERA}
+    scenario = tmp_path / "static_small.yaml"
+    scenario.write_text(yaml.safe_dump(data))
     setpoint, _, parameters, _ = scenario_setpoint(scenario, 0.12)
     save_setpoint(setpoint, tmp_path / "setpoint.yaml")
     params = tmp_path / "controller.yaml"
@@ -47,7 +53,7 @@ def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_ena
     probe.create_subscription(String, "/ibvs/status", lambda m: status.append(m.data), 50)
     controller_args = ["--params-file", str(params)]
     speed = lambda: float(np.abs(joints[-1].velocity).max()) if joints else 0.0
-    with node_process("scara_driver_sim", "scara_driver_node", ros_env, ["-p", "renderer:=tiny"]), \
+    with node_process("scara_driver_sim", "scara_driver_node", ros_env, ["-p", f"scenario_file:={scenario}"]), \
             node_process("stereo_camera", "stereo_camera_node", ros_env), \
             node_process("feature_tracker", "feature_tracker_node", ros_env):
         with node_process("ibvs_controller", "ibvs_controller_node", ros_env, controller_args) as controller:
