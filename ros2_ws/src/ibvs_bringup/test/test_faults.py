@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -14,7 +15,8 @@ from std_srvs.srv import SetBool
 from ibvs_bringup.pick_and_place import SMALL_CAMERA
 from ibvs_bringup.sim_setpoint import scenario_setpoint
 from ibvs_common.paths import package_share
-from ibvs_common.testing import node_process, wait_for_nodes, wait_until
+from ibvs_common.testing import (fastdds_files, node_process, remove_orphaned_fastdds_files, wait_for_nodes,
+                                 wait_until)
 from ibvs_controller.setpoint import save_setpoint
 
 
@@ -36,7 +38,16 @@ def enable(probe, value):
     return future.result().success
 
 
-def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_enabled(ros_env, probe, tmp_path):
+@pytest.fixture
+def killed_node_cleanup(ros_env):
+    """Removes what a SIGKILLed node leaves in /dev/shm, after the probe (torn down first) has let go of it."""
+    before = fastdds_files()
+    yield
+    remove_orphaned_fastdds_files(before)
+
+
+def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_enabled(killed_node_cleanup, ros_env,
+                                                                                      probe, tmp_path):
     """Realtime, 320x240: the frames (and so the commands) must come faster than the 0.1 s watchdog."""
     shipped = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
     data = yaml.safe_load(shipped.read_text())

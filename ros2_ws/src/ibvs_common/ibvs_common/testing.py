@@ -62,5 +62,30 @@ def python_process(script: Path, env: Mapping[str, str], *args: str) -> Iterator
         process.stop()
 
 
-__all__ = ["configure_test_environment", "node_process", "python_process",
+def fastdds_files() -> set[Path]:
+    """The Fast DDS shared-memory files (segments, their ``_el`` locks, port mutexes) in /dev/shm."""
+    return {p for p in Path("/dev/shm").glob("*fastrtps_*")}
+
+
+def remove_orphaned_fastdds_files(before: set[Path]) -> list[Path]:
+    """Delete the Fast DDS files that appeared since ``before`` and that no live process maps: what a
+    SIGKILLed node leaves behind (a node that exits cleanly removes its own). Returns the removed files."""
+    mapped = set()
+    for maps in Path("/proc").glob("[0-9]*/maps"):
+        try:
+            mapped |= {line.split()[-1] for line in maps.read_text().splitlines() if "/dev/shm/" in line}
+        except OSError:
+            continue
+    removed = []
+    for path in sorted(fastdds_files() - before):
+        owner = str(path)[:-3] if path.name.endswith("_el") else str(path)
+        if path.name.startswith("sem."):
+            owner = "/dev/shm/" + path.name[len("sem."):-len("_mutex")]
+        if owner not in mapped:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    return removed
+
+
+__all__ = ["configure_test_environment", "fastdds_files", "node_process", "python_process", "remove_orphaned_fastdds_files",
            "ros_probe_node", "wait_for_nodes", "wait_until"]
