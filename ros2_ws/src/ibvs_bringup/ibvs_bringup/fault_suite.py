@@ -55,6 +55,7 @@ def run_case(name: str, args: argparse.Namespace) -> dict:
     return {"case": name, "faults": list(faults), "time_mode": time_mode, "expected": expected,
             "states": report.get("states", []), "went_lost": "LOST" in report.get("states", []),
             "converged_after_s": report.get("convergence_time_s"), "final_max_error_px": errors[-1] if errors else None,
+            "tracking_rms_px": report.get("tracking_rms_px"),
             "joint_limit_violations": report.get("joint_limit_violations"), "dead_nodes": report.get("dead_nodes"),
             "ok": bool(report.get("success")) and (errors[-1] if errors else 1e9) < args.recovered_px,
             "error": report.get("error")}
