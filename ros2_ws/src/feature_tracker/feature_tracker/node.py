@@ -15,7 +15,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from sensor_msgs.msg import Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
@@ -25,7 +25,7 @@ from ibvs_common.feature_cloud import to_cloud
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stereo_info import rectified_pair
+from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from scara_description.validation import IbvsInputError
 
@@ -70,15 +70,13 @@ class FeatureTrackerNode(Node):
             min_depth=declare(self, "min_depth", 0.05, "nearest accepted depth (m)", minimum=0.01, maximum=5.0),
             max_depth=declare(self, "max_depth", 1.0, "farthest accepted depth (m)", minimum=0.02, maximum=20.0))
         self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image")
-        self._infos: dict[str, CameraInfo] = {}
         self._stats: Counter = Counter()
         self._times: list[float] = []
+        self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         for side in SIDES:
             self.create_subscription(Image, f"/stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
                                      qos_profile_sensor_data)
-            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
-                                     lambda m, s=side: self._infos.__setitem__(s, m), qos_profile_sensor_data)
         self._cloud_pub = self.create_publisher(PointCloud2, "/features/stereo", 10)
         self._debug_pub = self.create_publisher(Image, "/features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")

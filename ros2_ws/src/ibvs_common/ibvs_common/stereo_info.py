@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo
 
 from ibvs_common.parameters import declare
@@ -16,6 +17,15 @@ from scara_description.camera import PinholeCamera
 from scara_description.stereo_rig import StereoRig, default_mount
 from scara_description.transforms import homogeneous
 from scara_description.validation import IbvsInputError
+
+
+def subscribe_rectified_camera_info(node: Node) -> dict[str, CameraInfo]:
+    """The latest ``/stereo/{left,right}/camera_info_rect`` by side, kept up to date by subscriptions."""
+    infos: dict[str, CameraInfo] = {}
+    for side in ("left", "right"):
+        node.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
+                                 lambda msg, s=side: infos.__setitem__(s, msg), qos_profile_sensor_data)
+    return infos
 
 
 def rectified_pair(left: CameraInfo, right: CameraInfo, width: int = 0, height: int = 0) -> tuple[PinholeCamera, float]:

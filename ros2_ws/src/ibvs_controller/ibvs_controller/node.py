@@ -20,7 +20,6 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetPara
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
@@ -29,7 +28,8 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stereo_info import declare_rig, flange_to_rectified_left, rectified_pair
+from ibvs_common.stereo_info import (declare_rig, flange_to_rectified_left, rectified_pair,
+                                     subscribe_rectified_camera_info)
 from ibvs_controller.control_law import ErrorIntegral
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, features_usable, servo_step
@@ -106,7 +106,6 @@ class IbvsControllerNode(Node):
         self._switched_at: float | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.q: np.ndarray | None = None
-        self.infos: dict[str, CameraInfo] = {}
         self.last_features = None
         self.last_stamp: float | None = None
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
@@ -114,9 +113,7 @@ class IbvsControllerNode(Node):
         self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
         self.create_subscription(PointCloud2, "/target/prediction", self._on_prediction, 10)
         self.create_subscription(JointState, "/joint_states", self._on_joints, 10)
-        for side in ("left", "right"):
-            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
-                                     lambda m, s=side: self.infos.__setitem__(s, m), qos_profile_sensor_data)
+        self.infos = subscribe_rectified_camera_info(self)
         self._command_pub = self.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
         self._status_pub = self.create_publisher(String, "/ibvs/status", 10)
         self._step_pub = self.create_publisher(DiagnosticArray, "/ibvs/step", 10)

@@ -17,14 +17,14 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
+from sensor_msgs.msg import JointState, PointCloud2
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, to_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stereo_info import declare_rig, flange_to_rectified_left, rectified_pair
+from ibvs_common.stereo_info import (declare_rig, flange_to_rectified_left, rectified_pair,
+                                     subscribe_rectified_camera_info)
 from scara_description.kinematics import ScaraKinematics
 from scara_description.validation import IbvsInputError
 from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
@@ -71,16 +71,13 @@ class TargetPredictorNode(Node):
         self.add_on_set_parameters_callback(self._on_parameters)
         self.tracker: TableTracker | None = None
         self.history = JointHistory()
-        self.infos: dict[str, CameraInfo] = {}
         self.latency = 0.0
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
         self._compute_times: list[float] = []
         self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
         self.create_subscription(JointState, "/joint_states", self._on_joints, 50)
-        for side in ("left", "right"):
-            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
-                                     lambda m, s=side: self.infos.__setitem__(s, m), qos_profile_sensor_data)
+        self.infos = subscribe_rectified_camera_info(self)
         self._prediction_pub = self.create_publisher(PointCloud2, "/target/prediction", 10)
         self._diagnostics = DiagnosticsPublisher(self, "prediction")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
