@@ -38,6 +38,28 @@ def enable(probe, value):
     return future.result().success
 
 
+def small_static_setup(tmp_path):
+    """The static scenario at 320x240, its set-point and the controller's parameter arguments."""
+    shipped = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+    data = yaml.safe_load(shipped.read_text())
+    data["camera"] = {**data["camera"], **SMALL_CAMERA}
+    scenario = tmp_path / "static_small.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    setpoint, _, parameters, _ = scenario_setpoint(scenario, 0.12)
+    save_setpoint(setpoint, tmp_path / "setpoint.yaml")
+    params = tmp_path / "controller.yaml"
+    params.write_text(yaml.safe_dump({"ibvs_controller": {"ros__parameters": {
+        "setpoint_file": str(tmp_path / "setpoint.yaml"), "target_model": "aruco", **parameters}}}))
+    return scenario, ["--params-file", str(params)]
+
+
+def observe(probe):
+    joints, status = [], []
+    probe.create_subscription(JointState, "/joint_states", joints.append, 50)
+    probe.create_subscription(String, "/ibvs/status", lambda m: status.append(m.data), 50)
+    return joints, status
+
+
 @pytest.fixture
 def killed_node_cleanup(ros_env):
     """Removes what a SIGKILLed node leaves in /dev/shm, after the probe (torn down first) has let go of it."""
@@ -49,20 +71,8 @@ def killed_node_cleanup(ros_env):
 def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_enabled(killed_node_cleanup, ros_env,
                                                                                       probe, tmp_path):
     """Realtime, 320x240: the frames (and so the commands) must come faster than the 0.1 s watchdog."""
-    shipped = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
-    data = yaml.safe_load(shipped.read_text())
-    data["camera"] = {**data["camera"], **SMALL_CAMERA}
-    scenario = tmp_path / "static_small.yaml"
-    scenario.write_text(yaml.safe_dump(data))
-    setpoint, _, parameters, _ = scenario_setpoint(scenario, 0.12)
-    save_setpoint(setpoint, tmp_path / "setpoint.yaml")
-    params = tmp_path / "controller.yaml"
-    params.write_text(yaml.safe_dump({"ibvs_controller": {"ros__parameters": {
-        "setpoint_file": str(tmp_path / "setpoint.yaml"), "target_model": "aruco", **parameters}}}))
-    joints, status = [], []
-    probe.create_subscription(JointState, "/joint_states", joints.append, 50)
-    probe.create_subscription(String, "/ibvs/status", lambda m: status.append(m.data), 50)
-    controller_args = ["--params-file", str(params)]
+    scenario, controller_args = small_static_setup(tmp_path)
+    joints, status = observe(probe)
     speed = lambda: float(np.abs(joints[-1].velocity).max()) if joints else 0.0
     with node_process("scara_driver_sim", "scara_driver_node", ros_env, ["-p", f"scenario_file:={scenario}"]), \
             node_process("stereo_camera", "stereo_camera_node", ros_env), \
@@ -84,3 +94,33 @@ def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_ena
             assert speed() < 0.01
             assert enable(probe, True)
             assert wait_until(probe, lambda: speed() > 0.05, 30.0), "it resumes when enabled again"
+
+
+@pytest.mark.parametrize("victim", ["feature_tracker", "target_predictor"])
+def test_a_killed_vision_node_stops_the_robot_and_servoing_resumes_when_it_is_back(killed_node_cleanup, ros_env,
+                                                                                  probe, tmp_path, victim):
+    """Without features (tracker) or predictions (predictor, with the feed-forward on) the controller sends
+    nothing and the watchdog stops the robot; the servo stays enabled, so motion resumes on restart."""
+    scenario, controller_args = small_static_setup(tmp_path)
+    joints, status = observe(probe)
+    speed = lambda: float(np.abs(joints[-1].velocity).max()) if joints else 0.0
+    victim_args = {"feature_tracker": [], "target_predictor": ["-p", "estimator:=kf"]}[victim]
+    with node_process("scara_driver_sim", "scara_driver_node", ros_env, ["-p", f"scenario_file:={scenario}"]), \
+            node_process("stereo_camera", "stereo_camera_node", ros_env), \
+            node_process("ibvs_controller", "ibvs_controller_node", ros_env,
+                         controller_args + ["-p", f"feedforward:={str(victim == 'target_predictor').lower()}"]), \
+            node_process(*(("target_predictor", "target_predictor_node") if victim == "feature_tracker" else
+                           ("feature_tracker", "feature_tracker_node")), ros_env):
+        package, executable = victim, f"{victim}_node"
+        with node_process(package, executable, ros_env, victim_args) as process:
+            assert not wait_for_nodes(probe, ["/scara_driver", "/stereo_camera", "/feature_tracker",
+                                              "/target_predictor", "/ibvs_controller"], 60.0)
+            assert wait_until(probe, lambda: bool(status), 60.0)
+            assert enable(probe, True)
+            assert wait_until(probe, lambda: speed() > 0.05, 30.0), "the servo moves the robot"
+            os.killpg(process.pid, signal.SIGKILL)
+            killed_at = len(joints)
+            assert wait_until(probe, lambda: len(joints) > killed_at + 30, 10.0)
+            assert speed() < 0.01, f"the watchdog stopped the robot after {victim} died"
+        with node_process(package, executable, ros_env, victim_args):
+            assert wait_until(probe, lambda: speed() > 0.05, 60.0), "servoing resumes with the node back"
