@@ -86,6 +86,8 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
     figures = tracking_figures(series.get("t", []), series.get("max_point_error_px", []),
                                series.get("mean_point_error_px", []), converge_px).as_dict()
     twist = np.array(series.get("camera_twist") or [[np.nan] * 6], dtype=float)
+    finite = np.flatnonzero(np.isfinite(twist).all(axis=1))
+    twist = twist[finite[:1]] if finite.size else twist[:1]
     converged = figures["convergence_time_s"] is not None
     return {"case": case, "scenario": scenario, "seed": seed, **figures,
             "success": bool(converged and report.get("joint_limit_violations") == 0 and not report.get("dead_nodes")
@@ -175,15 +177,16 @@ def plot_scenario(scenario: str, runs: list[dict], path: Path) -> None:
             continue
         t = np.array(series["t"])
         axes[0].plot(t, series["max_point_error_px"], label=CASE_LABELS[case])
-        twist = np.array(series["camera_twist"])
+        twist = np.array(series["camera_twist"], dtype=float)
         axes[1].plot(t, 1e3 * np.linalg.norm(twist[:, :3], axis=1), label=CASE_LABELS[case])
-        positions = np.array(series["joint_positions"])
+        positions = np.array(series["joint_positions"], dtype=float)
+        positions = positions[np.isfinite(positions).all(axis=1)]
         tips = np.array([kinematics.forward(q)[:3, 3] for q in positions]) - [0.0, 0.0, TOOL_LENGTH]
         axes[5].plot(tips[:, 0], tips[:, 1], tips[:, 2], label=CASE_LABELS[case])
     series = reports[focus].get("series", {})
     if series.get("t"):
         t = np.array(series["t"])
-        velocities = np.array(series["joint_velocities"])
+        velocities = np.array(series["joint_velocities"], dtype=float)
         for j, name in enumerate(kinematics.joint_names):
             axes[2].plot(t, velocities[:, j], label=f"{name} ({'m/s' if j == 2 else 'rad/s'})")
         pixels = np.array(series["feature_pixels"], dtype=float)

@@ -2,9 +2,9 @@
 
 - Point error: a feature's pixel distance to its set-point in one image; per frame the *max* and the
   *mean* over the features (both images in stereo, the left in mono).
-- Convergence time: the first time ``t_c`` after which the max point error stays at or below the band
-  ``B = max(converge_px, 1.2 * p95 of the max point error over the final third of the trial)`` until the
-  end. For a static part ``B = converge_px`` (the controller's own criterion); for a moving part it is the
+- Convergence time: the first time ``t_c`` from which the max point error stays at or below the band
+  ``B = max(converge_px, 1.2 * p95 of the max point error over the final third of the trial)`` for
+  ``hold_s`` (0.5 s). For a static part ``B = converge_px`` (the controller's own criterion); for a moving part it is the
   envelope of the steady tracking error, so a lagging servo still "converges" to its lag, as in the
   paper's Table 1. ``None`` if the error never stays in the band, or if a band above ``converge_px`` is
   not below half the initial max point error (the error did not come down: no convergence at all).
@@ -21,6 +21,7 @@ import numpy as np
 
 FINAL_FRACTION = 1.0 / 3.0
 BAND_MARGIN = 1.2
+HOLD_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -39,15 +40,16 @@ class TrackingFigures:
 
 
 def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,
-                     converge_px: float) -> TrackingFigures:
+                     converge_px: float, hold_s: float = HOLD_S) -> TrackingFigures:
     """Convergence time and tracking error of the series (``times`` from the start of servoing)."""
     times, max_errors, mean_errors = (np.asarray(a, float) for a in (times, max_errors, mean_errors))
     if times.size < 3:
         return TrackingFigures(None, converge_px, None, None, None)
     tail = max_errors[times >= times[0] + (1.0 - FINAL_FRACTION) * (times[-1] - times[0])]
     band = max(converge_px, BAND_MARGIN * float(np.percentile(tail, 95)))
-    outside = np.flatnonzero(max_errors > band)
-    first = 0 if outside.size == 0 else outside[-1] + 1
+    inside = max_errors <= band
+    first = next((k for k in range(times.size) if times[k] + hold_s <= times[-1]
+                  and inside[k:np.searchsorted(times, times[k] + hold_s, side="right")].all()), times.size)
     if first >= times.size or (band > converge_px and band >= 0.5 * max_errors[0]):
         return TrackingFigures(None, band, None, None, float(mean_errors[-1]))
     after = slice(first, None)

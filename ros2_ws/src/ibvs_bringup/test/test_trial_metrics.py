@@ -26,13 +26,18 @@ def test_a_lagging_servo_converges_to_its_lag_band_and_reports_the_lag_as_tracki
     assert abs(figures.tracking_rms_px - lag) < 2.0
 
 
-def test_an_error_that_leaves_the_band_at_the_end_never_converged():
-    t = np.arange(0.0, 5.0, 0.1)
-    error = np.where(t < 4.9, 1.0, 50.0)
-    figures = tracking_figures(t, error, error, converge_px=60.0)
-    assert figures.convergence_time_s == 0.0
+def test_convergence_needs_the_hold_time_in_the_band_and_ignores_a_later_single_spike():
+    t = np.arange(0.0, 10.0, 0.1)
+    error = np.where(t < 2.0, 10.0, 1.0)
+    error[np.isclose(t, 2.3)] = 2.0
+    error[np.isclose(t, 8.0)] = 1.7
+    figures = tracking_figures(t, error, error, converge_px=1.5)
+    assert abs(figures.convergence_time_s - 2.4) < 1e-9, "2.0 is cut by the spike at 2.3; 8.0 is long after"
+    assert figures.tracking_max_px == 1.7
+    error = np.where(t < 9.7, 10.0, 1.0)
+    assert tracking_figures(t, error, error, converge_px=1.5).convergence_time_s is None, "too late to hold"
     figures = tracking_figures(t, np.linspace(50.0, 100.0, t.size), np.ones(t.size), converge_px=1.0)
-    assert figures.convergence_time_s is None and figures.tracking_rms_px is None
+    assert figures.convergence_time_s is None and figures.tracking_rms_px is None, "a growing error never converges"
 
 
 def test_proportional_lag_and_strict_json():
