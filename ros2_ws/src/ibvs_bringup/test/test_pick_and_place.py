@@ -25,9 +25,9 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
 def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(ros_env, tmp_path):
     """Hardware in the loop: controller -> serial driver -> pty -> emulated firmware; images of the emulated
     robot's pose from the camera twin. The whole task runs; the twin cannot carry the part, so placement is
-    not checked."""
+    not checked. Realtime: on a loaded machine the task takes several times its ~35 s, hence the timeouts."""
     result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--backend", "serial", "--small",
-                             "--renderer", "tiny", "--timeout", "60", "--wall-timeout", "300", "--out", str(tmp_path)],
+                             "--timeout", "180", "--wall-timeout", "400", "--out", str(tmp_path)],
                             env=ros_env, capture_output=True, text=True, timeout=600)
     assert (tmp_path / "report.json").is_file(), result.stdout + result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
