@@ -197,6 +197,12 @@ class Monitor:
         if features.valid.any():
             self.depths.append(float(np.mean(features.points[features.valid, 2])))
 
+    def joint_limit_violations(self) -> int:
+        """Joint samples beyond a limit (by more than 1e-4) in every /joint_states received."""
+        kinematics = ScaraKinematics()
+        positions = np.array(self.positions).reshape(-1, len(kinematics.joint_names))
+        return int(np.sum((positions < kinematics.lower - 1e-4) | (positions > kinematics.upper + 1e-4)))
+
     @property
     def state(self) -> str:
         """The controller's last state."""
@@ -321,10 +327,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
                "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
-    kinematics = ScaraKinematics()
-    positions = np.array(monitor.positions)
-    report["joint_limit_violations"] = int(np.sum((positions < kinematics.lower - 1e-4) |
-                                                  (positions > kinematics.upper + 1e-4)))
+    report["joint_limit_violations"] = monitor.joint_limit_violations()
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
     fixture = load_scenario(scenario).fixture
@@ -354,8 +357,6 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     figures = tracking_figures(steps[:, 0] - enabled_at, steps[:, 1], steps[:, 2], args.converge_px)
     depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
     gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
-    kinematics = ScaraKinematics()
-    positions = np.array(monitor.positions)
     report |= figures.as_dict() | {
         "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
         "dead_nodes": pipeline.dead(), "steps": len(steps), "duration_s": args.duration,
@@ -363,8 +364,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         "part_speed_m_s": spec.path.speed,
         "feature_depth_m": depth, "gain": gain,
         "proportional_lag_px": proportional_lag_px(spec.camera.fx, spec.path.speed, depth, gain),
-        "joint_limit_violations": int(np.sum((positions < kinematics.lower - 1e-4) |
-                                             (positions > kinematics.upper + 1e-4))),
+        "joint_limit_violations": monitor.joint_limit_violations(),
         "predictor_status": monitor.predictor_status,
         "limited_steps": dict(Counter(limit for limit in monitor.limited if not limit.startswith("none"))),
         "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),

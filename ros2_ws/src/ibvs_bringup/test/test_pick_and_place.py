@@ -6,13 +6,17 @@ import subprocess
 import sys
 
 
-def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--small", "--renderer", "tiny",
-                             "--timeout", "40", "--wall-timeout", "400", "--out", str(tmp_path)],
+def run_runner(ros_env, out, *arguments):
+    """ibvs_pick_place with these arguments; its report (the run must exit 0)."""
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", *arguments, "--out", str(out)],
                             env=ros_env, capture_output=True, text=True, timeout=600)
-    assert (tmp_path / "report.json").is_file(), result.stdout + result.stderr
-    report = json.loads((tmp_path / "report.json").read_text())
-    assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
+    assert (out / "report.json").is_file(), result.stdout + result.stderr
+    assert result.returncode == 0, result.stdout + (out / "nodes.log").read_text()[-3000:]
+    return json.loads((out / "report.json").read_text())
+
+
+def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
+    report = run_runner(ros_env, tmp_path, "--small", "--renderer", "tiny", "--timeout", "40", "--wall-timeout", "400")
     assert report["success"] and report["final_state"] == "IDLE:done"
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
     assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
@@ -26,12 +30,8 @@ def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(
     """Hardware in the loop: controller -> serial driver -> pty -> emulated firmware; images of the emulated
     robot's pose from the camera twin. The whole task runs; the twin cannot carry the part, so placement is
     not checked. Realtime: on a loaded machine the task takes several times its ~35 s, hence the timeouts."""
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--backend", "serial", "--small",
-                             "--timeout", "180", "--wall-timeout", "400", "--out", str(tmp_path)],
-                            env=ros_env, capture_output=True, text=True, timeout=600)
-    assert (tmp_path / "report.json").is_file(), result.stdout + result.stderr
-    report = json.loads((tmp_path / "report.json").read_text())
-    assert result.returncode == 0, result.stdout + (tmp_path / "nodes.log").read_text()[-3000:]
+    report = run_runner(ros_env, tmp_path, "--backend", "serial", "--small", "--timeout", "180",
+                        "--wall-timeout", "400")
     assert report["backend"] == "serial" and not report["placement_checked"]
     assert report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
     assert report["final_error_px"] < 1.5 and not report["dead_nodes"] and not report["unclean_stops"]
@@ -40,13 +40,8 @@ def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(
 
 
 def track(ros_env, tmp_path, estimator):
-    out = tmp_path / estimator
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", "--task", "track", "--scenario",
-                             "circular", "--small", "--renderer", "tiny", "--estimator", estimator, "--duration", "10",
-                             "--out", str(out)], env=ros_env, capture_output=True, text=True, timeout=600)
-    assert (out / "report.json").is_file(), result.stdout + result.stderr
-    report = json.loads((out / "report.json").read_text())
-    assert result.returncode == 0, result.stdout + (out / "nodes.log").read_text()[-3000:]
+    report = run_runner(ros_env, tmp_path / estimator, "--task", "track", "--scenario", "circular", "--small",
+                        "--renderer", "tiny", "--estimator", estimator, "--duration", "10")
     assert report["joint_limit_violations"] == 0 and report["convergence_time_s"] is not None
     return report
 
