@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 from target_predictor.estimators import ESTIMATORS, make_estimator
 
 PERIOD, LOOK_AHEAD = 1.0 / 30.0, 0.1

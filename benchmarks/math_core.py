@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 
 from ibvs_controller.control_law import IbvsControlLaw
 from scara_description.kinematics import JointLimits

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 
 from ibvs_common.ros_env import ros_environment
 from scara_driver_sim.scenario import CameraSpec, Scenario

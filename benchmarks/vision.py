@@ -19,7 +19,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess

@@ -3,17 +3,17 @@
 <package format="3">
   <name>ibvs_bringup</name>
   <version>0.1.0</version>
-  <description>Launcher, profiles and lab tools of the stereo IBVS pipeline.</description>
+  <description>Launcher and launch profiles of the stereo IBVS pipeline (separate processes, namespaces).</description>
   <maintainer email="ibvs@example.com">Stereo IBVS maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <depend>ibvs_common</depend>
+  <exec_depend>ibvs_tools</exec_depend>
   <exec_depend>stereo_camera</exec_depend>
   <exec_depend>feature_tracker</exec_depend>
   <exec_depend>target_predictor</exec_depend>
   <exec_depend>ibvs_controller</exec_depend>
   <exec_depend>scara_driver_sim</exec_depend>
-
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -17,20 +17,11 @@ setup(
     zip_safe=False,
     maintainer='Stereo IBVS maintainers',
     maintainer_email='ibvs@example.com',
-    description='Launcher, profiles and lab tools of the stereo IBVS pipeline.',
+    description='Launcher and launch profiles of the stereo IBVS pipeline (separate processes, namespaces).',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'ibvs_launch = ibvs_bringup.launcher:main',
-            'sim_setpoint = ibvs_bringup.sim_setpoint:main',
-            'ibvs_pick_place = ibvs_bringup.pick_and_place:main',
-            'ibvs_table1 = ibvs_bringup.table1:main',
-            'ibvs_inspect = ibvs_bringup.inspect_cli:main',
-            'ibvs_record = ibvs_bringup.recorder:main',
-            'ibvs_bag = ibvs_bringup.bag_tool:main',
-            'ibvs_fault_injector = ibvs_bringup.fault_injector:main',
-            'ibvs_safety_trials = ibvs_bringup.safety_trials:main',
-            'ibvs_fault_suite = ibvs_bringup.fault_suite:main'
+            'ibvs_launch = ibvs_bringup.launcher:main'
         ],
     },
 )

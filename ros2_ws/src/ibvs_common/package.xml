@@ -11,6 +11,7 @@
   <depend>rcl_interfaces</depend>
   <depend>diagnostic_msgs</depend>
   <depend>sensor_msgs</depend>
+  <depend>ibvs_core</depend>
   <depend>scara_description</depend>
 
   <exec_depend>ament_index_python</exec_depend>

@@ -7,6 +7,7 @@
   <maintainer email="ibvs@example.com">Stereo IBVS maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <depend>ibvs_core</depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibvs_common.feature_cloud import StereoFeatures
+from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
 from scara_description.triangulation import triangulate_rectified
 

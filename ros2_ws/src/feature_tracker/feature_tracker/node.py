@@ -27,7 +27,7 @@ from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 SIDES = ("left", "right")
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 
 class TargetConfigError(IbvsInputError):

@@ -1,1 +1,1 @@
-"""Launcher, profiles and lab tools of the stereo IBVS pipeline."""
+"""Launcher and launch profiles of the stereo IBVS pipeline."""

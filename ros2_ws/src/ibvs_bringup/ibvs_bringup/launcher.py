@@ -60,7 +60,7 @@ class Profile:
 def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Profile:
     """The profile plus an ``ibvs_record`` node recording ``topics`` to ``output`` (stopped last)."""
     listed = "[" + ", ".join(f"'{t}'" for t in topics) + "]"
-    recorder = NodeSpec("ibvs_recorder", "ibvs_bringup", "ibvs_record", (), 3,
+    recorder = NodeSpec("ibvs_recorder", "ibvs_tools", "ibvs_record", (), 3,
                         ("-p", f"topics:={listed}", "-p", f"output:={Path(output).resolve()}"))
     return Profile(profile.name, profile.description + f", recording to {output}", profile.use_sim_time,
                    profile.nodes + (recorder,))
@@ -68,7 +68,7 @@ def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Prof
 
 def record_topics(value: str) -> list[str]:
     """``--record`` value: comma-separated topic names, where ``default`` stands for the recorder's set."""
-    from ibvs_bringup.recorder import DEFAULT_TOPICS
+    from ibvs_tools.recorder import DEFAULT_TOPICS
 
     topics: list[str] = []
     for item in (t.strip() for t in value.split(",")):

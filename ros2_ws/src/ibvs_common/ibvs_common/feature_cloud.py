@@ -1,4 +1,4 @@
-"""The matched-features message: sensor_msgs/PointCloud2 with named fields, one point per feature.
+"""The message form of :mod:`ibvs_core.features`, the matched-features message: sensor_msgs/PointCloud2 with named fields, one point per feature.
 
 Fields (little-endian, 40 bytes a point): ``id`` (int32, the target model's feature index), ``valid``
 (int32, 1 when the feature was seen in both images and passed matching, else 0 with NaN ``x, y, z``),
@@ -16,11 +16,12 @@ velocity the target's own motion gives the feature, camera held still: the ``de/
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Header
+
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures, TargetPrediction
 
 FEATURE_DTYPE = np.dtype([("id", "<i4"), ("valid", "<i4"), ("u_l", "<f4"), ("v_l", "<f4"), ("u_r", "<f4"),
                           ("v_r", "<f4"), ("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("quality", "<f4")])
@@ -29,37 +30,8 @@ PREDICTION_DTYPE = np.dtype(FEATURE_DTYPE.descr + [("du_l", "<f4"), ("dv_l", "<f
 _DATATYPES = {"<i4": PointField.INT32, "<f4": PointField.FLOAT32}
 
 
-class FeatureCloudError(ValueError):
+class FeatureCloudError(IbvsInputError):
     """A PointCloud2 does not carry the feature fields this product expects."""
-
-
-@dataclass
-class StereoFeatures:
-    """Matched features of one stereo pair, as arrays of length N (the target model's feature count)."""
-
-    ids: np.ndarray
-    valid: np.ndarray
-    left: np.ndarray
-    right: np.ndarray
-    points: np.ndarray
-
-    @classmethod
-    def empty(cls, count: int) -> "StereoFeatures":
-        """N features, none valid."""
-        nan2 = np.full((count, 2), np.nan)
-        return cls(np.arange(count), np.zeros(count, bool), nan2.copy(), nan2.copy(), np.full((count, 3), np.nan))
-
-
-@dataclass
-class TargetPrediction:
-    """The predictor's estimate: predicted features, their target-motion image velocity (px/s, Nx2 per
-    image), the table-position standard deviation (m) and which features are tracked."""
-
-    features: StereoFeatures
-    velocity_left: np.ndarray
-    velocity_right: np.ndarray
-    sigma: np.ndarray
-    tracked: np.ndarray
 
 
 def _records(features: StereoFeatures, dtype: np.dtype) -> np.ndarray:

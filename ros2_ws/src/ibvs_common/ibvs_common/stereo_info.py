@@ -16,7 +16,7 @@ from ibvs_common.parameters import declare
 from scara_description.camera import PinholeCamera
 from scara_description.stereo_rig import StereoRig, default_mount
 from scara_description.transforms import homogeneous
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 
 def subscribe_rectified_camera_info(node: Node) -> dict[str, CameraInfo]:

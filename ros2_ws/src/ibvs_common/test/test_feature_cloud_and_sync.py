@@ -4,7 +4,8 @@ import pytest
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from ibvs_common.feature_cloud import FeatureCloudError, StereoFeatures, from_cloud, to_cloud
+from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_cloud
+from ibvs_core.features import StereoFeatures
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 
 
@@ -50,7 +51,8 @@ def test_synchronizer_pairs_by_identical_stamps_and_drops_incomplete_sets():
 
 
 def test_prediction_cloud_round_trip_carries_velocity_sigma_and_tracking():
-    from ibvs_common.feature_cloud import TargetPrediction, from_prediction_cloud, to_prediction_cloud
+    from ibvs_common.feature_cloud import from_prediction_cloud, to_prediction_cloud
+    from ibvs_core.features import TargetPrediction
 
     features = StereoFeatures.empty(3)
     features.valid[:2] = True

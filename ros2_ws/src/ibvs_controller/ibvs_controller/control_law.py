@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from scara_description.kinematics import JointLimits
-from scara_description.validation import IbvsInputError, as_finite_array
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 
 
 class ControlLawError(IbvsInputError):

@@ -24,7 +24,8 @@ import numpy as np
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import twist_transform
 from scara_description.triangulation import InvalidDisparityError, disparity_depth, triangulate
-from scara_description.validation import IbvsInputError, as_finite_array
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 
 
 class InvalidFeatureError(IbvsInputError):

@@ -36,7 +36,7 @@ from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSetti
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
 from ibvs_controller.task import Task, TaskSettings
 from scara_description.kinematics import ScaraKinematics
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 SWITCH_SETTLE_S = 0.1
 SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",

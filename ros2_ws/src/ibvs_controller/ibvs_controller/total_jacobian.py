@@ -5,7 +5,7 @@ import numpy as np
 
 from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import twist_transform
-from scara_description.validation import as_finite_array
+from ibvs_core.validation import as_finite_array
 
 
 def flange_to_camera_twist(flange_pose: np.ndarray, flange_to_camera: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ from scara_description.camera import PinholeCamera
 from scara_description.finite_difference import camera_motion_jacobian
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 CAMERA = PinholeCamera(fx=622.0, fy=618.0, cx=320.0, cy=241.0)
 RNG = np.random.default_rng(42)

@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from ibvs_common.feature_cloud import StereoFeatures
+from ibvs_core.features import StereoFeatures
 from ibvs_controller.kinematic_loop import camera_points, observe, table_square
 from ibvs_controller.servo import ServoSettings, servo_step
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
 from ibvs_controller.task import Task, TaskSettings
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 KIN = ScaraKinematics()
 RIG = StereoRig()

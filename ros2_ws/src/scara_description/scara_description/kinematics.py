@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scara_description.transforms import homogeneous, rot_x, rot_z
-from scara_description.validation import IbvsInputError, as_finite_array
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 
 JOINT_NAMES = ("shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint")
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from scara_description.camera import PinholeCamera, PointBehindCameraError
-from scara_description.validation import IbvsInputError, as_finite_array
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 
 
 class InvalidDisparityError(IbvsInputError):

@@ -5,7 +5,7 @@ import pytest
 from scara_description.finite_difference import central_difference_jacobian
 from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, UnreachablePoseError
 from scara_description.transforms import vee
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 KIN = ScaraKinematics()
 

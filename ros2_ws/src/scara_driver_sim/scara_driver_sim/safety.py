@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 
 from scara_description.kinematics import JointLimits
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 
 class CommandRejected(IbvsInputError):

@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from ibvs_common.files import read_yaml_mapping
+from ibvs_core.files import read_yaml_mapping
 
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 PATH_TYPES = ("static", "linear", "circular", "figure_eight", "conveyor", "random_walk")
 PART_TYPES = ("aruco", "round_part")

@@ -16,7 +16,7 @@ from typing import Sequence
 import cv2
 import yaml
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 from stereo_camera.calibration_io import CalibrationError, calibration_id, save_camera_info_yaml, save_extrinsics_yaml
 from stereo_camera.sources import FileStereoSource, SourceError, UsbSettings, UsbStereoSource
 from stereo_camera.stereo_calibration import Board, calibrate_stereo

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ibvs_common.files import read_yaml_mapping, write_atomically
-from scara_description.validation import IbvsInputError
+from ibvs_core.files import read_yaml_mapping, write_atomically
+from ibvs_core.errors import IbvsInputError
 
 
 class CalibrationError(IbvsInputError):

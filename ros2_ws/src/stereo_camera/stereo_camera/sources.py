@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 
 
 class SourceError(IbvsInputError):

@@ -19,7 +19,8 @@ import numpy as np
 from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
 
-from scara_description.validation import IbvsInputError, as_finite_array
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 
 ESTIMATORS = ("none", "kf", "ekf", "rls")
 CHI2_2DOF_997 = 11.62

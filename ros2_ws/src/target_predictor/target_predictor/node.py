@@ -20,13 +20,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState, PointCloud2
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, to_prediction_cloud
+from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_prediction_cloud
+from ibvs_core.features import TargetPrediction
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.stereo_info import (declare_rig, flange_to_rectified_left, rectified_pair,
                                      subscribe_rectified_camera_info)
 from scara_description.kinematics import ScaraKinematics
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
 from target_predictor.table_tracker import JointHistory, TableTracker
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibvs_common.feature_cloud import StereoFeatures, TargetPrediction
+from ibvs_core.features import StereoFeatures, TargetPrediction
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import invert_transform
 from target_predictor.estimators import EstimatorSettings, Update, make_estimator

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from scara_description.finite_difference import central_difference_jacobian
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 from target_predictor.estimators import ESTIMATORS, ctrv_jacobian, ctrv_step, make_estimator
 
 PERIOD = 1.0 / 30.0

@@ -6,7 +6,8 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
 
-from ibvs_common.feature_cloud import StereoFeatures, from_prediction_cloud, to_cloud
+from ibvs_common.feature_cloud import from_prediction_cloud, to_cloud
+from ibvs_core.features import StereoFeatures
 from ibvs_common.testing import node_process, wait_until
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig

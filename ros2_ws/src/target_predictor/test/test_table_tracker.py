@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ibvs_common.feature_cloud import StereoFeatures
+from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig

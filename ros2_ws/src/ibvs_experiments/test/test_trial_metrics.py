@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from ibvs_bringup.trial_metrics import json_ready, proportional_lag_px, tracking_figures
+from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
 
 
 def test_static_convergence_is_the_last_entry_below_the_threshold():
@@ -49,7 +49,7 @@ def test_proportional_lag_and_strict_json():
 
 def test_record_topics_expand_default_and_the_recorder_is_stopped_last():
     from ibvs_bringup.launcher import Profile, record_topics, with_recorder
-    from ibvs_bringup.recorder import DEFAULT_TOPICS
+    from ibvs_tools.recorder import DEFAULT_TOPICS
 
     topics = record_topics("default,/stereo/left/image_rect, /joint_states")
     assert topics[:len(DEFAULT_TOPICS)] == DEFAULT_TOPICS and topics[-1] == "/stereo/left/image_rect"

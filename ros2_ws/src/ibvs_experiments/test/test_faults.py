@@ -12,8 +12,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
-from ibvs_bringup.pick_and_place import SMALL_CAMERA
-from ibvs_bringup.sim_setpoint import scenario_setpoint
+from ibvs_experiments.pick_and_place import SMALL_CAMERA
+from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_common.paths import package_share
 from ibvs_common.testing import (fastdds_files, node_process, remove_orphaned_fastdds_files, wait_for_nodes,
                                  wait_until)
@@ -21,7 +21,7 @@ from ibvs_controller.setpoint import save_setpoint
 
 
 def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_the_view(ros_env, tmp_path):
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.fault_suite", "--short", "--duration", "10",
+    result = subprocess.run([sys.executable, "-m", "ibvs_experiments.fault_suite", "--short", "--duration", "10",
                              "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=900)
     rows = {row["case"]: row for row in json.loads((tmp_path / "fault_suite.json").read_text())}
     assert result.returncode == 0, result.stdout[-3000:]

@@ -9,7 +9,7 @@ JSON_FIELDS = {"case", "scenario", "seed", "success", "convergence_time_s", "ban
 
 
 def test_one_trial_writes_report_json_and_figure(ros_env, tmp_path):
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.table1", "--case", "stereo_ekf", "--scenario",
+    result = subprocess.run([sys.executable, "-m", "ibvs_experiments.table1", "--case", "stereo_ekf", "--scenario",
                              "circular", "--seed", "3", "--duration", "5", "--out", str(tmp_path)],
                             env=ros_env, capture_output=True, text=True, timeout=600)
     assert (tmp_path / "table1.json").is_file(), result.stdout[-2000:] + result.stderr[-2000:]

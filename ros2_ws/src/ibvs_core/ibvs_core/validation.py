@@ -1,7 +1,7 @@
 """Input checks shared by every numerical core of the product.
 
 Bad numbers must never turn into a silent NaN joint command: every core function validates its inputs
-with these helpers and raises an :class:`IbvsInputError` (or a subclass) that names the bad item.
+with these helpers and raises an :class:`~ibvs_core.errors.IbvsInputError` (or a subclass) that names the bad item.
 """
 from __future__ import annotations
 
@@ -9,9 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-
-class IbvsInputError(ValueError):
-    """An input to a numerical core function is malformed (wrong shape, NaN/inf, out of its domain)."""
+from ibvs_core.errors import IbvsInputError
 
 
 def as_finite_array(name: str, value: object, shape: Sequence[int | None] | None = None,

@@ -8,7 +8,7 @@ import sys
 
 def run_runner(ros_env, out, *arguments):
     """ibvs_pick_place with these arguments; its report (the run must exit 0)."""
-    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.pick_and_place", *arguments, "--out", str(out)],
+    result = subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", *arguments, "--out", str(out)],
                             env=ros_env, capture_output=True, text=True, timeout=600)
     assert (out / "report.json").is_file(), result.stdout + result.stderr
     assert result.returncode == 0, result.stdout + (out / "nodes.log").read_text()[-3000:]

@@ -47,12 +47,12 @@ from typing import Sequence
 import numpy as np
 import yaml
 
-from ibvs_common.feature_cloud import StereoFeatures
-from ibvs_common.files import write_atomically
+from ibvs_core.features import StereoFeatures
+from ibvs_core.files import write_atomically
 from ibvs_controller.servo import ServoSettings, servo_step
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.transforms import invert_transform
-from scara_description.validation import IbvsInputError
+from ibvs_core.errors import IbvsInputError
 from scara_driver_sim.safety import CommandRejected, SafetyGate
 
 POSITION_TOLERANCE = 1e-3
@@ -110,7 +110,7 @@ def ground_truth_features(world, rig, camera, rng: np.random.Generator, noise_px
 
 def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
     """One randomized trial."""
-    from ibvs_bringup.sim_setpoint import scenario_setpoint
+    from ibvs_experiments.sim_setpoint import scenario_setpoint
     from scara_driver_sim.scenario import load_scenario
     from scara_driver_sim.world import SimWorld
 

@@ -18,7 +18,7 @@ from typing import Iterator, Sequence
 
 import yaml
 
-from ibvs_bringup.inspect_cli import SUMMARISED_TYPES, summarise, to_readable
+from ibvs_tools.inspect_cli import SUMMARISED_TYPES, summarise, to_readable
 
 
 def read_messages(path: Path, topics: Sequence[str] | None = None) -> Iterator[tuple[str, str, int, object]]:

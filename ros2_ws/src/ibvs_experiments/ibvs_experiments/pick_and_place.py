@@ -10,7 +10,7 @@ final feature error, and the image -> command latency across processes (wall tim
 and the command stamped with it, both received here). Exit code 0 on success.
 
 ``--task track`` servoes on the (moving) part for ``--duration`` sim seconds without grasping and reports
-convergence time and tracking error (:mod:`ibvs_bringup.trial_metrics`) against the proportional lag
+convergence time and tracking error (:mod:`ibvs_experiments.trial_metrics`) against the proportional lag
 ``f v / (Z lambda)``; success: converged, no joint-limit violation. On a conveyor the figures cover the
 first pass (until the part is put back at the start). ``--estimator`` picks the target
 predictor's estimator; with one other than ``none`` the controller servoes on its prediction with the
@@ -30,9 +30,9 @@ from typing import Sequence
 import numpy as np
 
 from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile, record_topics, with_recorder
-from ibvs_bringup.sim_setpoint import save_scenario_calibration, scenario_setpoint
-from ibvs_bringup.trial_metrics import json_ready, proportional_lag_px, tracking_figures
-from ibvs_common.files import write_atomically
+from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
+from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
+from ibvs_core.files import write_atomically
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
 from ibvs_controller.setpoint import save_setpoint
@@ -109,7 +109,7 @@ def fault_nodes(args: argparse.Namespace) -> tuple[NodeSpec, ...]:
         return ()
     parameters = [item for fault in args.fault for item in ("-p", fault.replace("=", ":=", 1))]
     parameters += ["-p", f"start_s:={args.fault_start}", "-p", f"duration_s:={args.fault_duration}"]
-    return (NodeSpec("fault_injector", "ibvs_bringup", "ibvs_fault_injector", (), 2, tuple(parameters)),)
+    return (NodeSpec("fault_injector", "ibvs_tools", "ibvs_fault_injector", (), 2, tuple(parameters)),)
 
 
 def feedforward(args: argparse.Namespace) -> bool:

@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 import yaml
 
-from ibvs_common.files import write_atomically
+from ibvs_core.files import write_atomically
 from ibvs_controller.setpoint import SetPoint, save_setpoint
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics

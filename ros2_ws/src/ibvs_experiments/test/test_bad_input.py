@@ -8,8 +8,9 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
 from std_msgs.msg import Header
 
-from ibvs_common.feature_cloud import StereoFeatures, to_cloud
-from ibvs_common.files import write_atomically
+from ibvs_common.feature_cloud import to_cloud
+from ibvs_core.features import StereoFeatures
+from ibvs_core.files import write_atomically
 from ibvs_common.testing import node_process, wait_until
 
 BAD_START = [

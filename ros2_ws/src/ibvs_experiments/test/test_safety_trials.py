@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from ibvs_bringup import safety_trials
+from ibvs_experiments import safety_trials
 from scara_driver_sim.safety import SafetyGate
 
 

@@ -6,7 +6,7 @@ Eq. 30 feed-forward). Scenarios (``--scenario`` names of ``scara_driver_sim/conf
 ``--scenario-file`` paths): by default the static grasp and the part on a line, on a curve, on a
 figure-eight and on a conveyor. Each (case, scenario, seed) is one ``ibvs_pick_place --task track`` trial
 of ``--duration`` sim seconds; the seed sets the scenario's seed (image noise of ``--noise-std`` grey
-levels, random walks). Metrics: :mod:`ibvs_bringup.trial_metrics`; the camera speeds at t = 0 are those
+levels, random walks). Metrics: :mod:`ibvs_experiments.trial_metrics`; the camera speeds at t = 0 are those
 of the first command (left camera, forward kinematics); the time-optimal bound is the least time the
 joints need from the start pose to the servo pose at their velocity limits.
 
@@ -28,10 +28,10 @@ from typing import Sequence
 import numpy as np
 import yaml
 
-from ibvs_bringup.pick_and_place import build_parser, run_trial
-from ibvs_bringup.sim_setpoint import scenario_setpoint
-from ibvs_bringup.trial_metrics import json_ready, tracking_figures
-from ibvs_common.files import write_atomically
+from ibvs_experiments.pick_and_place import build_parser, run_trial
+from ibvs_experiments.sim_setpoint import scenario_setpoint
+from ibvs_experiments.trial_metrics import json_ready, tracking_figures
+from ibvs_core.files import write_atomically
 from ibvs_common.paths import package_share
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario

@@ -1,0 +1,1 @@
+"""Lab tools of the stereo IBVS pipeline: inspect, record, bag, fault injector."""
