@@ -12,15 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_core.files import write_atomically
-
 from ibvs_controller.control_law import IbvsControlLaw
-from scara_description.kinematics import JointLimits
 from ibvs_controller.interaction import stack_features
-from ibvs_controller.kinematic_loop import (camera_points, interaction_for, observe,
-                                            run_kinematic_loop, table_square)
+from ibvs_controller.kinematic_loop import camera_points, interaction_for, observe, run_kinematic_loop, table_square
 from ibvs_controller.total_jacobian import total_jacobian
-from scara_description.kinematics import ScaraKinematics
+from ibvs_core.files import write_atomically
+from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 
 KIN = ScaraKinematics()

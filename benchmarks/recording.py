@@ -19,9 +19,9 @@ import argparse
 import json
 from pathlib import Path
 
+from ibvs_core.files import write_atomically
 from ibvs_experiments.pick_and_place import build_parser, run_trial
 from ibvs_experiments.trial_metrics import json_ready
-from ibvs_core.files import write_atomically
 
 CASES = {"no recording": None, "default topics": "default",
          "default + both image_rect": "default,/stereo/left/image_rect,/stereo/right/image_rect"}

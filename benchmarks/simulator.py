@@ -17,9 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_core.files import write_atomically
-
 from ibvs_common.ros_env import ros_environment
+from ibvs_core.files import write_atomically
 from scara_driver_sim.scenario import CameraSpec, Scenario
 from scara_driver_sim.world import SimWorld, egl_available
 

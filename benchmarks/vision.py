@@ -19,11 +19,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ibvs_core.files import write_atomically
-
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
 from feature_tracker.targets import make_target
+from ibvs_core.files import write_atomically
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform

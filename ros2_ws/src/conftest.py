@@ -1,7 +1,19 @@
-"""Fixtures shared by every package's tests: the run's ROS environment and a probe node."""
+"""Fixtures shared by every package's tests (the run's ROS environment, a probe node) and the test tiers.
+
+A test is ``e2e`` when its module says so (``pytestmark = pytest.mark.e2e``), else ``ros`` when it uses the
+``ros_env`` fixture (it starts ROS nodes), else ``unit``: ``bash scripts/run_tests.sh -m unit`` runs the
+pure tier alone.
+"""
 import pytest
 
-from ibvs_common.testing import configure_test_environment, ros_probe_node
+from ibvs_testing import configure_test_environment, ros_probe_node
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.get_closest_marker("e2e"):
+            continue
+        item.add_marker(pytest.mark.ros if "ros_env" in item.fixturenames else pytest.mark.unit)
 
 
 @pytest.fixture(scope="session")

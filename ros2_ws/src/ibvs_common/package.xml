@@ -9,6 +9,7 @@
 
   <depend>rclpy</depend>
   <depend>rcl_interfaces</depend>
+  <depend>builtin_interfaces</depend>
   <depend>diagnostic_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>ibvs_core</depend>

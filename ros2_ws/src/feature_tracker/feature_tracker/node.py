@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from typing import Sequence
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -75,10 +75,10 @@ class FeatureTrackerNode(Node):
         self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         for side in SIDES:
-            self.create_subscription(Image, f"/stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
+            self.create_subscription(Image, f"stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
                                      qos_profile_sensor_data)
-        self._cloud_pub = self.create_publisher(PointCloud2, "/features/stereo", 10)
-        self._debug_pub = self.create_publisher(Image, "/features/debug_image", qos_profile_sensor_data)
+        self._cloud_pub = self.create_publisher(PointCloud2, "features/stereo", 10)
+        self._debug_pub = self.create_publisher(Image, "features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
 

@@ -5,7 +5,7 @@ from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import PointCloud2
 
 from ibvs_common.feature_cloud import from_cloud
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 from scara_driver_sim.world import part_features
 
 CAMERA = "camera: {width: 320, height: 240, fx: 311.0, fy: 311.0, cx: 160.0, cy: 120.5, fps: 15.0}\n"

@@ -5,7 +5,13 @@ executable, parameter files and stop rank. The launcher gives every process the 
 environment (LOCALHOST discovery, one fresh domain id for the run, the Fast DDS profile, a log
 directory), waits until all nodes are in the graph, streams their logs with a ``[name]`` prefix and on
 Ctrl-C / SIGTERM / ``--duration`` stops them in rank order (the controller first, so the robot gets a
-zero command, then the driver, which stops the robot). Exit code 1 when a node dies or fails to start.
+zero command, then the driver, which stops the robot). Exit code 1 when a node dies or fails to start (a
+node that exits during start-up ends the launch at once), 2 on a bad profile.
+
+``--namespace cell1`` pushes every node into ``/cell1``: their relative topics and services follow
+(``/cell1/features/stereo``, ``/cell1/joint_states``), ``/diagnostics`` stays global (its statuses carry
+the nodes' full names), and ``/clock`` is remapped to ``/cell1/clock`` so that two simulated cells in one
+domain each keep their own simulated time.
 """
 from __future__ import annotations
 
@@ -15,15 +21,21 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence, TextIO
+from typing import TextIO
 
 import yaml
 
 from ibvs_common.paths import package_share
 from ibvs_common.processes import ManagedProcess, find_executable
 from ibvs_common.ros_env import ros_environment
+from ibvs_core.errors import IbvsInputError
+
+
+class ProfileError(IbvsInputError):
+    """A launch profile is missing or malformed, or names a parameter file that does not exist."""
 
 
 @dataclass(frozen=True)
@@ -37,11 +49,13 @@ class NodeSpec:
     stop_rank: int = 2
     arguments: tuple[str, ...] = ()
 
-    def command(self, use_sim_time: bool) -> list[str]:
-        """Command line with ``--ros-args``: node name, parameter files, then ``use_sim_time`` and the extra
-        arguments (rcl gives a ``-p`` given before a parameter file a lower precedence than the file's node
-        entries, so every ``-p`` comes after the files)."""
+    def command(self, use_sim_time: bool, namespace: str = "") -> list[str]:
+        """Command line with ``--ros-args``: node name (and namespace, with ``/clock`` in it), parameter
+        files, then ``use_sim_time`` and the extra arguments (rcl gives a ``-p`` given before a parameter file a
+        lower precedence than the file's node entries, so every ``-p`` comes after the files)."""
         command = [find_executable(self.package, self.executable), "--ros-args", "-r", f"__node:={self.name}"]
+        if namespace:
+            command += ["-r", f"__ns:={namespace}", "-r", f"/clock:={namespace}/clock"]
         for reference in self.parameters:
             command += ["--params-file", str(resolve_package_file(reference))]
         return command + ["-p", f"use_sim_time:={'true' if use_sim_time else 'false'}", *self.arguments]
@@ -83,7 +97,7 @@ def resolve_package_file(reference: str) -> Path:
     package, sep, relative = reference.partition(":")
     path = package_share(package) / relative if sep else Path(reference)
     if not path.is_file():
-        raise FileNotFoundError(f"parameter file {reference!r} not found at {path}")
+        raise ProfileError(f"parameter file {reference!r} not found at {path}")
     return path
 
 
@@ -101,23 +115,33 @@ def load_profile(name_or_path: str) -> Profile:
         return Profile(name=path.stem, description=str(data.get("description", "")),
                        use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes)
     except FileNotFoundError as exc:
-        raise SystemExit(f"ibvs_launch: profile {name_or_path!r} not found ({path})") from exc
+        raise ProfileError(f"profile {name_or_path!r} not found ({path})") from exc
     except (KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
-        raise SystemExit(f"ibvs_launch: profile {path} is malformed: {exc!r}") from exc
+        raise ProfileError(f"profile {path} is malformed: {exc!r}") from exc
 
 
-def wait_for_graph(node_names: Sequence[str], timeout: float) -> set[str]:
-    """Observe the graph from this process until all nodes are present; returns the missing names."""
+def namespaced(namespace: str) -> str:
+    """``cell1``, ``/cell1`` or ``/cell1/`` -> ``/cell1``; empty for the root."""
+    parts = [part for part in namespace.split("/") if part]
+    return "/" + "/".join(parts) if parts else ""
+
+
+def wait_for_graph(node_names: Sequence[str], timeout: float, abort: Callable[[], bool]) -> set[str]:
+    """Observe the graph from this process until all nodes (fully qualified names) are present, or
+    ``abort()`` holds; returns the names still missing."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from ibvs_common.graph import wait_for_nodes
+    from ibvs_common.graph import node_names as graph_node_names
+    from ibvs_common.graph import wait_until
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
         observer = rclpy.create_node("ibvs_launch_observer")
         try:
-            return wait_for_nodes(observer, [f"/{n}" for n in node_names], timeout)
+            wanted = set(node_names)
+            wait_until(observer, lambda: wanted <= graph_node_names(observer) or abort(), timeout)
+            return wanted - graph_node_names(observer)
         finally:
             observer.destroy_node()
     finally:
@@ -127,15 +151,17 @@ def wait_for_graph(node_names: Sequence[str], timeout: float) -> set[str]:
 class Pipeline:
     """The processes of a profile: started together, watched, stopped in rank order."""
 
-    def __init__(self, profile: Profile, env: dict[str, str], output: TextIO | None = sys.stdout) -> None:
+    def __init__(self, profile: Profile, env: dict[str, str], output: TextIO | None = sys.stdout,
+                 namespace: str = "") -> None:
         self.profile, self.env, self.output = profile, env, output
+        self.namespace = namespaced(namespace)
         self.processes: list[tuple[NodeSpec, ManagedProcess]] = []
 
-    def __enter__(self) -> "Pipeline":
+    def __enter__(self) -> Pipeline:
         try:
             for spec in self.profile.nodes:
-                self.processes.append((spec, ManagedProcess(spec.name, spec.command(self.profile.use_sim_time),
-                                                            self.env, output=self.output)))
+                command = spec.command(self.profile.use_sim_time, self.namespace)
+                self.processes.append((spec, ManagedProcess(spec.name, command, self.env, output=self.output)))
         except BaseException:
             self.stop()
             raise
@@ -147,7 +173,7 @@ class Pipeline:
     @property
     def node_names(self) -> list[str]:
         """Fully qualified names of the profile's nodes."""
-        return [f"/{spec.name}" for spec in self.profile.nodes]
+        return [f"{self.namespace}/{spec.name}" for spec in self.profile.nodes]
 
     def dead(self) -> list[tuple[str, int]]:
         """Nodes that have exited, with their exit codes."""
@@ -165,18 +191,22 @@ class Pipeline:
         return unclean
 
 
-def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict[str, str]) -> int:
+def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict[str, str],
+        namespace: str = "") -> int:
     """Start the profile's nodes, supervise them, stop them; returns the exit code."""
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
+    pipeline = Pipeline(profile, env, namespace=namespace)
     print(f"ibvs_launch: profile {profile.name} ({profile.description}), ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
-          f"logs in {env['ROS_LOG_DIR']}", flush=True)
+          f"namespace {pipeline.namespace or '/'}, logs in {env['ROS_LOG_DIR']}", flush=True)
     exit_code = 0
-    pipeline = Pipeline(profile, env)
     with pipeline:
-        missing = wait_for_graph([spec.name for spec in profile.nodes], wait_timeout)
-        if missing:
+        missing = wait_for_graph(pipeline.node_names, wait_timeout, abort=lambda: bool(pipeline.dead()))
+        if pipeline.dead():
+            print(f"ibvs_launch: node(s) exited during start-up: {pipeline.dead()}", flush=True)
+            exit_code = 1
+        elif missing:
             print(f"ibvs_launch: nodes not in the graph after {wait_timeout:.0f} s: {sorted(missing)}", flush=True)
             exit_code = 1
         else:
@@ -202,17 +232,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--wait-timeout", type=float, default=30.0, help="seconds to wait for the graph")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a fresh one)")
     parser.add_argument("--log-dir", default=None, help="ROS_LOG_DIR for all nodes")
+    parser.add_argument("--namespace", default="", help="run every node under this namespace (e.g. cell1)")
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to MCAP: 'default' or comma-separated topics")
     parser.add_argument("--record-file", type=Path, default=None, help="MCAP file (default recording_<time>.mcap)")
     args = parser.parse_args(argv)
-    profile = load_profile(args.profile)
-    if args.record:
-        profile = with_recorder(profile, record_topics(args.record),
-                                args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))
-    env = ros_environment(domain_id=args.domain_id, log_dir=args.log_dir)
-    os.environ.update(env)
-    return run(profile, args.duration, args.wait_timeout, env)
+    try:
+        profile = load_profile(args.profile)
+        if args.record:
+            profile = with_recorder(profile, record_topics(args.record),
+                                    args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))
+        env = ros_environment(domain_id=args.domain_id, log_dir=args.log_dir)
+        os.environ.update(env)
+        return run(profile, args.duration, args.wait_timeout, env, args.namespace)
+    except IbvsInputError as exc:
+        print(f"ibvs_launch: {exc}", file=sys.stderr, flush=True)
+        return 2
 
 
 if __name__ == "__main__":

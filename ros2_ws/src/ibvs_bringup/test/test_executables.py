@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from ibvs_common.testing import node_process, wait_for_nodes
+from ibvs_testing import node_process, wait_for_nodes
 
 WORKSPACE = Path(__file__).resolve().parents[3]
 NODES = [("stereo_camera", "stereo_camera_node", "stereo_camera"),

@@ -1,7 +1,7 @@
 """Building ``/diagnostics`` messages (diagnostic_msgs) from plain key/value status."""
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -15,7 +15,7 @@ class DiagnosticsPublisher:
 
     def __init__(self, node: Node, component: str, hardware_id: str = "") -> None:
         self._node = node
-        self._name = f"{node.get_name()}: {component}"
+        self._name = f"{node.get_fully_qualified_name().lstrip('/')}: {component}"
         self._hardware_id = hardware_id
         self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
 

@@ -1,4 +1,4 @@
-"""The message form of :mod:`ibvs_core.features`, the matched-features message: sensor_msgs/PointCloud2 with named fields, one point per feature.
+"""The message form of :mod:`ibvs_core.features`: sensor_msgs/PointCloud2 with named fields, one point a feature.
 
 Fields (little-endian, 40 bytes a point): ``id`` (int32, the target model's feature index), ``valid``
 (int32, 1 when the feature was seen in both images and passed matching, else 0 with NaN ``x, y, z``),

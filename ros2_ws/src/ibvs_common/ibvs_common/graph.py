@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import time
-from typing import Callable, Iterable
+from collections.abc import Callable, Iterable
 
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node

@@ -5,10 +5,12 @@ import numpy as np
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
+from ibvs_core.errors import IbvsInputError
+
 ENCODINGS = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1), "mono16": (np.uint16, 1)}
 
 
-class ImageConversionError(ValueError):
+class ImageConversionError(IbvsInputError):
     """An Image message cannot be read (unknown encoding, size or step inconsistent with its data)."""
 
 

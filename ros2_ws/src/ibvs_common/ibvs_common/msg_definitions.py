@@ -11,15 +11,17 @@ import importlib
 import os
 import re
 import sys
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
+
+from ibvs_core.errors import IbvsInputError
 
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
               "int64", "uint64", "string", "wstring"}
 SEPARATOR = "=" * 80
 
 
-class MessageDefinitionError(LookupError):
+class MessageDefinitionError(IbvsInputError):
     """A message type's ``.msg`` file is not installed."""
 
 
@@ -32,7 +34,7 @@ def _split(type_name: str) -> tuple[str, str]:
     raise MessageDefinitionError(f"not a message type name: {type_name!r}")
 
 
-@lru_cache(maxsize=None)
+@cache
 def msg_file_text(type_name: str) -> str:
     """The ``.msg`` text of ``pkg/msg/Name`` (or ``pkg/Name``)."""
     package, name = _split(type_name)

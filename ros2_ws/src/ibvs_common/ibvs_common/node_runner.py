@@ -10,7 +10,7 @@ from __future__ import annotations
 import signal
 import sys
 import threading
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -19,6 +19,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ibvs_common.ros_env import apply_ros_environment
+from ibvs_core.errors import IbvsInputError
 
 SPIN_PERIOD_S = 0.05
 
@@ -29,10 +30,10 @@ STARTUP_ERROR_EXIT_CODE = 2
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code.
 
-    A ``ValueError`` while creating the node (a bad calibration or scenario file; the product's input
-    errors are ValueErrors that name the bad item) or a parameter out of its range or of the wrong type
-    (rclpy's ``ParameterException``) ends the process with one clear line on stderr and exit code 2
-    instead of a traceback.
+    An :class:`~ibvs_core.errors.IbvsInputError` while creating the node (a bad calibration or scenario
+    file, a parameter outside its choices: the product's input errors name the bad item) or a parameter out
+    of its range or of the wrong type (rclpy's ``ParameterException``) ends the process with one clear line
+    on stderr and exit code 2 instead of a traceback.
     """
     apply_ros_environment()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -44,7 +45,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     try:
         try:
             node = make_node()
-        except (ValueError, ParameterException) as exc:
+        except (IbvsInputError, ParameterException) as exc:
             print(f"start-up failed: {exc}", file=sys.stderr, flush=True)
             return STARTUP_ERROR_EXIT_CODE
         executor.add_node(node)

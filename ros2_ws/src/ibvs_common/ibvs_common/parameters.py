@@ -6,6 +6,8 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
+from ibvs_core.errors import IbvsInputError
+
 
 def declare(node: Node, name: str, default: Any, description: str, *, minimum: float | None = None,
             maximum: float | None = None, read_only: bool = False, choices: tuple[str, ...] = ()) -> Any:
@@ -27,5 +29,5 @@ def declare(node: Node, name: str, default: Any, description: str, *, minimum: f
                                                                   to_value=float(maximum), step=0.0)]
     value = node.declare_parameter(name, default, descriptor).value
     if choices and value not in choices:
-        raise ValueError(f"parameter {name}={value!r} is not one of {choices}")
+        raise IbvsInputError(f"parameter {name}={value!r} is not one of {choices}")
     return value

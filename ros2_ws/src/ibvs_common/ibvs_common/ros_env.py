@@ -14,9 +14,11 @@ import argparse
 import os
 import random
 import tempfile
+from collections.abc import Mapping, MutableMapping
 from importlib import resources
 from pathlib import Path
-from typing import Mapping, MutableMapping
+
+from ibvs_core.errors import IbvsInputError
 
 DISCOVERY_RANGE = "LOCALHOST"
 RMW_IMPLEMENTATION = "rmw_fastrtps_cpp"
@@ -45,7 +47,7 @@ def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None
     if domain_id is None:
         domain_id = int(env["ROS_DOMAIN_ID"]) if env.get("ROS_DOMAIN_ID", "").isdigit() else pick_domain_id()
     if not 0 <= domain_id <= 232:
-        raise ValueError(f"ROS_DOMAIN_ID must be in 0..232, got {domain_id}")
+        raise IbvsInputError(f"ROS_DOMAIN_ID must be in 0..232, got {domain_id}")
     profile = str(fastdds_profile_path())
     env.update({
         "ROS_AUTOMATIC_DISCOVERY_RANGE": DISCOVERY_RANGE,

@@ -13,17 +13,17 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo
 
 from ibvs_common.parameters import declare
+from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
 from scara_description.stereo_rig import StereoRig, default_mount
 from scara_description.transforms import homogeneous
-from ibvs_core.errors import IbvsInputError
 
 
 def subscribe_rectified_camera_info(node: Node) -> dict[str, CameraInfo]:
     """The latest ``/stereo/{left,right}/camera_info_rect`` by side, kept up to date by subscriptions."""
     infos: dict[str, CameraInfo] = {}
     for side in ("left", "right"):
-        node.create_subscription(CameraInfo, f"/stereo/{side}/camera_info_rect",
+        node.create_subscription(CameraInfo, f"stereo/{side}/camera_info_rect",
                                  lambda msg, s=side: infos.__setitem__(s, msg), qos_profile_sensor_data)
     return infos
 

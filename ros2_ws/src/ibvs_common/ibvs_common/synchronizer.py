@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
+
+from ibvs_common.stamps import stamp_key
 
 
 class ExactTimeSynchronizer:
@@ -21,7 +23,7 @@ class ExactTimeSynchronizer:
 
     def add(self, name: str, msg) -> None:
         """Feed the message ``msg`` (with a ``header.stamp``) received on input ``name``."""
-        key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        key = stamp_key(msg.header.stamp)
         slot = self._pending.setdefault(key, {})
         slot[name] = msg
         if len(slot) == len(self._inputs):

@@ -2,11 +2,11 @@
 import sys
 
 import numpy as np
+from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from ibvs_common.node_runner import run_node
-from rclpy.node import Node
 
 
 class LargeImagePublisher(Node):

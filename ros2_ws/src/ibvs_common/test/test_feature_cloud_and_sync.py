@@ -5,8 +5,8 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_cloud
-from ibvs_core.features import StereoFeatures
 from ibvs_common.synchronizer import ExactTimeSynchronizer
+from ibvs_core.features import StereoFeatures
 
 
 def test_feature_cloud_round_trip_keeps_missing_features():
@@ -40,7 +40,7 @@ def image(sec, nanosec=0):
 
 def test_synchronizer_pairs_by_identical_stamps_and_drops_incomplete_sets():
     pairs = []
-    sync = ExactTimeSynchronizer(["left", "right"], lambda l, r: pairs.append((l, r)), queue_size=3)
+    sync = ExactTimeSynchronizer(["left", "right"], lambda left, right: pairs.append((left, right)), queue_size=3)
     sync.add("left", image(1))
     sync.add("left", image(2))
     sync.add("right", image(2, 5))
@@ -78,8 +78,8 @@ def test_prediction_cloud_round_trip_carries_velocity_sigma_and_tracking():
 
 def test_ros2msg_definitions_are_complete_and_readable_by_an_independent_decoder():
     """The schema the recorder writes lets mcap_ros2 (not our code) decode our CDR bytes."""
-    from mcap_ros2.decoder import DecoderFactory
     from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
     from rclpy.serialization import serialize_message
 
     from ibvs_common.msg_definitions import full_definition, nested_types

@@ -5,7 +5,7 @@ import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
-from ibvs_common.testing import python_process, wait_until
+from ibvs_testing import python_process, wait_until
 
 HELPER = Path(__file__).with_name("large_image_publisher.py")
 PROFILE_SEGMENT_BYTES = 16 * 1024 * 1024

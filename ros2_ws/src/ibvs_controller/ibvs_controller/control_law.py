@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scara_description.kinematics import JointLimits
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
+from scara_description.kinematics import JointLimits
 
 
 class ControlLawError(IbvsInputError):

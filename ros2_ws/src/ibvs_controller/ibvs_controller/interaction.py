@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.validation import as_finite_array
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import twist_transform
 from scara_description.triangulation import InvalidDisparityError, disparity_depth, triangulate
-from ibvs_core.errors import IbvsInputError
-from ibvs_core.validation import as_finite_array
 
 
 class InvalidFeatureError(IbvsInputError):

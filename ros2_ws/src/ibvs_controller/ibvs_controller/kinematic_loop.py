@@ -11,11 +11,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ibvs_controller.control_law import IbvsControlLaw
-from scara_description.kinematics import JointLimits
-from ibvs_controller.interaction import (IBVS_MODES, general_stereo_interaction_matrix, interaction_matrix,
-                                         stack_features)
+from ibvs_controller.interaction import (
+    IBVS_MODES,
+    general_stereo_interaction_matrix,
+    interaction_matrix,
+    stack_features,
+)
 from ibvs_controller.total_jacobian import total_jacobian
-from scara_description.kinematics import ScaraKinematics
+from ibvs_core.errors import IbvsInputError
+from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
 
@@ -85,7 +89,7 @@ def run_kinematic_loop(world_points: np.ndarray, q_start: np.ndarray, q_goal: np
     error drops below the tolerance.
     """
     if mode not in IBVS_MODES or mono_depth not in MONO_DEPTHS:
-        raise ValueError(f"mode must be one of {IBVS_MODES} and mono_depth one of {MONO_DEPTHS}")
+        raise IbvsInputError(f"mode must be one of {IBVS_MODES} and mono_depth one of {MONO_DEPTHS}")
     kinematics = kinematics or ScaraKinematics()
     rig = rig or StereoRig()
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain)

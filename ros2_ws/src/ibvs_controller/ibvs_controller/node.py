@@ -10,9 +10,8 @@ the state on ``/ibvs/status`` (std_msgs/String) and a summary on ``/diagnostics`
 """
 from __future__ import annotations
 
-import hashlib
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -20,32 +19,41 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetPara
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
+from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.feature_cloud import FeatureCloudError, TargetPrediction, from_cloud, from_prediction_cloud
+from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stereo_info import (declare_rig, flange_to_rectified_left, rectified_pair,
-                                     subscribe_rectified_camera_info)
+from ibvs_common.stamps import stamp_to_seconds
+from ibvs_common.stereo_info import (
+    declare_rig,
+    flange_to_rectified_left,
+    rectified_pair,
+    subscribe_rectified_camera_info,
+)
 from ibvs_controller.control_law import ErrorIntegral
 from ibvs_controller.interaction import stack_features
-from ibvs_controller.servo import INTERACTION_AT, MODES, MONO_DEPTHS, ServoSettings, features_usable, servo_step
+from ibvs_controller.servo import (
+    INTERACTION_AT,
+    MODES,
+    MONO_DEPTHS,
+    ServoSettings,
+    ServoStep,
+    features_usable,
+    servo_step,
+)
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
-from ibvs_controller.task import Task, TaskSettings
-from scara_description.kinematics import ScaraKinematics
+from ibvs_controller.task import ServiceRequest, SwitchMarker, Task, TaskInputs, TaskSettings, TaskState
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures, TargetPrediction
+from scara_description.camera import rectified_pair_id
+from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
 
-SWITCH_SETTLE_S = 0.1
 SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",
                     "gain_at_zero", "gain_at_infinity", "gain_slope", "damping")
-
-
-def rectified_calibration_id(left: CameraInfo, right: CameraInfo) -> str:
-    """Fingerprint of the rectified pair a set-point belongs to."""
-    return hashlib.sha256(np.round(np.array(list(left.p) + list(right.p) + list(left.r)), 6).tobytes()).hexdigest()[:12]
 
 
 class IbvsControllerNode(Node):
@@ -74,6 +82,8 @@ class IbvsControllerNode(Node):
                     maximum=1000.0))
         self.servo = self._servo_settings()
         self.setpoint_path = declare(self, "setpoint_file", "", "set-point YAML loaded at start-up and taught to")
+        self.target_model = declare(self, "target_model", "aruco", "the tracker's target model (set-points record it)",
+                                    read_only=True)
         self.task = Task(TaskSettings(
             converge_px=declare(self, "converge_px", 1.5, "largest point error of convergence (px)", minimum=0.05,
                                 maximum=50.0),
@@ -82,45 +92,39 @@ class IbvsControllerNode(Node):
             auto_grasp=declare(self, "auto_grasp", False, "after convergence: descend, grasp, place"),
             grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
                                        "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
-            place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture"))))
-        self.rig = declare_rig(self)
-        self.target_model = declare(self, "target_model", "aruco", "the tracker's target model (set-points record it)",
-                                    read_only=True)
-        self.setpoint: SetPoint | None = None
+            place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture")),
+            pick_marker_id=declare(self, "pick_marker_id", 0, "tracker marker id of the part", minimum=0,
+                                   maximum=1023),
+            place_marker_id=declare(self, "place_marker_id", 1, "tracker marker id of the fixture", minimum=0,
+                                    maximum=1023)), kinematics=self.kinematics)
         if self.setpoint_path and Path(self.setpoint_path).is_file():
-            self.setpoint = load_setpoint(self.setpoint_path)
-            if self.setpoint.target_model and self.setpoint.target_model != self.target_model:
-                raise SetPointError(f"{self.setpoint_path}: set-point of target model {self.setpoint.target_model!r}, "
-                                    f"the controller expects {self.target_model!r}")
-        if declare(self, "enabled", False, "servo from start-up"):
-            self.task.enable(self.setpoint is not None)
+            self.task.pick_setpoint = self._load_setpoint(self.setpoint_path)
         place_file = declare(self, "place_setpoint_file", "", "set-point on the fixture's marker (placing)")
-        self.place_setpoint = load_setpoint(place_file) if place_file and Path(place_file).is_file() else None
-        self.pick_marker = declare(self, "pick_marker_id", 0, "tracker marker id of the part", minimum=0, maximum=1023)
-        self.place_marker = declare(self, "place_marker_id", 1, "tracker marker id of the fixture", minimum=0,
-                                    maximum=1023)
+        if place_file and Path(place_file).is_file():
+            self.task.place_setpoint = load_setpoint(place_file)
+        self.rig = declare_rig(self)
+        if declare(self, "enabled", False, "servo from start-up"):
+            self.task.enable(True)
         tracker = declare(self, "tracker_node", "feature_tracker", "node whose aruco_id is switched to place",
                           read_only=True)
-        self._tracker_parameters = self.create_client(SetParameters, f"/{tracker}/set_parameters")
-        self._pending_switch = None
-        self._switched_at: float | None = None
+        self._tracker_parameters = self.create_client(SetParameters, f"{tracker}/set_parameters")
+        self._pending: tuple[ServiceRequest, object] | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.q: np.ndarray | None = None
         self.last_features = None
         self.last_stamp: float | None = None
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
         self.last_step: dict[str, str] = {}
-        self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
-        self.create_subscription(PointCloud2, "/target/prediction", self._on_prediction, 10)
-        self.create_subscription(JointState, "/joint_states", self._on_joints, 10)
+        self.create_subscription(PointCloud2, "features/stereo", self._on_features, 10)
+        self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, 10)
+        self.create_subscription(JointState, "joint_states", self._on_joints, 10)
         self.infos = subscribe_rectified_camera_info(self)
-        self._command_pub = self.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
-        self._status_pub = self.create_publisher(String, "/ibvs/status", 10)
-        self._step_pub = self.create_publisher(DiagnosticArray, "/ibvs/step", 10)
-        self._gripper = self.create_client(SetBool, "/scara/gripper")
-        self._pending_suction = None
-        self.create_service(SetBool, "/ibvs/enable", self._on_enable)
-        self.create_service(Trigger, "/ibvs/teach_setpoint", self._on_teach)
+        self._command_pub = self.create_publisher(JointState, "scara/joint_velocity_cmd", 10)
+        self._status_pub = self.create_publisher(String, "ibvs/status", 10)
+        self._step_pub = self.create_publisher(DiagnosticArray, "ibvs/step", 10)
+        self._gripper = self.create_client(SetBool, "scara/gripper")
+        self.create_service(SetBool, "ibvs/enable", self._on_enable)
+        self.create_service(Trigger, "ibvs/teach_setpoint", self._on_teach)
         self._diagnostics = DiagnosticsPublisher(self, "servo")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -146,11 +150,9 @@ class IbvsControllerNode(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         try:
-            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
-            self.q = np.array([msg.position[i] for i in order])
-        except (ValueError, IndexError):
-            self.counters["faults"] += 1
-            self.counters["last_fault"] = f"joint_states without the joints {self.kinematics.joint_names}"
+            self.q, _ = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+        except InvalidJointStateError as exc:
+            self._count_fault(str(exc))
 
     def _on_features(self, msg: PointCloud2) -> None:
         if not self.feedforward:
@@ -162,7 +164,7 @@ class IbvsControllerNode(Node):
 
     def _answer(self, msg: PointCloud2, unpack) -> None:
         stamp = msg.header.stamp
-        now = stamp.sec + stamp.nanosec * 1e-9
+        now = stamp_to_seconds(stamp)
         period = 1.0 / 30.0 if self.last_stamp is None or now <= self.last_stamp else now - self.last_stamp
         self.last_stamp = now
         velocity = np.zeros(4)
@@ -171,43 +173,22 @@ class IbvsControllerNode(Node):
             prediction = received if isinstance(received, TargetPrediction) else None
             features = received.features if prediction is not None else received
             self.last_features = features
-            velocity = self._decide(features, now, min(period, 0.2), stamp, prediction)
-        except (FeatureCloudError, IbvsInputError) as exc:
-            self.counters["faults"] += 1
-            self.counters["last_fault"] = str(exc)
-            if self.task.state != "IDLE":
-                self.task.set_state("FAULT", "bad input")
+            velocity = self._step(features, now, min(period, 0.2), stamp, prediction)
+        except IbvsInputError as exc:
+            self._count_fault(str(exc))
+            self.task.on_bad_input()
             self.get_logger().warn(f"zero command: {exc}", throttle_duration_sec=2.0)
         self._publish_command(velocity, stamp)
-        self._status_pub.publish(String(data=self.task.state + (f":{self.task.phase}" if self.task.phase else "")))
+        self._status_pub.publish(String(data=self.task.status))
 
-    def _decide(self, features, now: float, period: float, stamp, prediction: TargetPrediction | None) -> np.ndarray:
-        task = self.task
-        if task.state not in ("SERVOING", "CONVERGED") and (task.state, task.phase) != ("PLACE", "servo"):
-            self.integral.reset()
-        if task.state == "IDLE" and self._switched_at is not None:
-            return self._task_motion(now)
-        if task.state in ("IDLE", "FAULT") or self.q is None or set(self.infos) != {"left", "right"}:
-            return np.zeros(4)
-        if task.state in ("SERVOING", "LOST", "CONVERGED") or (task.state, task.phase) == ("PLACE", "servo"):
-            placing = task.state == "PLACE"
-            setpoint = self.place_setpoint if placing else self.setpoint
-            if setpoint is None:
-                raise IbvsInputError("no set-point" + (" for placing (place_setpoint_file)" if placing else
-                                                        ": teach one (/ibvs/teach_setpoint) or give setpoint_file"))
-            if placing and now <= (self._switched_at or 0.0) + SWITCH_SETTLE_S:
-                return np.zeros(4)
-            if not features_usable(features, self.servo).all():
-                if task.state != "LOST":
-                    self.counters["lost"] += 1
-                if not placing:
-                    task.set_state("LOST")
-                return np.zeros(4)
-            if task.state == "LOST":
-                task.set_state("SERVOING")
-            if task.state == "CONVERGED" and task.settings.auto_grasp:
-                task.begin_grasp(self.q, self.kinematics)
-                return np.zeros(4)
+    def _step(self, features: StereoFeatures, now: float, period: float, stamp,
+              prediction: TargetPrediction | None) -> np.ndarray:
+        """One step of the task, with the servo law evaluated on this frame's features."""
+        ready = set(self.infos) == {"left", "right"}
+        if ready and self.task.servoing:
+            self._check_pair()
+
+        def servo(setpoint: SetPoint) -> ServoStep:
             camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
             feed_forward = None if prediction is None else \
                 stack_features(prediction.velocity_left, prediction.velocity_right, self.servo.mode)
@@ -216,60 +197,51 @@ class IbvsControllerNode(Node):
                               flange_to_rectified_left(self.rig, self.infos["left"]), period,
                               target_feature_velocity=feed_forward, integral_term=self.integral.term(size))
             self.integral.add(step.error, period, step.command.limited_by != "none")
+            return step
+
+        inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
+                            ready=ready, velocity_limits=self.kinematics.velocity_limits)
+        step = self.task.step(inputs, servo)
+        if not step.servo_active:
+            self.integral.reset()
+        if step.lost:
+            self.counters["lost"] += 1
+        if step.servo is not None:
             self.counters["steps"] += 1
-            if task.on_servo_error(step.max_point_error_px, now):
-                if placing:
-                    task.begin_place_descent(self.q)
-                elif task.state == "SERVOING":
-                    task.set_state("CONVERGED")
-            self._report_step(step, stamp)
-            return step.command.velocity
-        return self._task_motion(now)
+            self._report_step(step.servo, stamp)
+        if step.request is not None:
+            self._call(step.request, now)
+        return step.command
 
-    def _switch_tracker(self, marker_id: int) -> bool:
-        """Ask the tracker to follow another marker; True once it has answered."""
-        if self._pending_switch is None:
-            if not self._tracker_parameters.service_is_ready():
-                return False
-            value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=int(marker_id))
-            self._pending_switch = self._tracker_parameters.call_async(
-                SetParameters.Request(parameters=[Parameter(name="aruco_id", value=value)]))
-            return False
-        if not self._pending_switch.done():
-            return False
-        results = self._pending_switch.result().results
-        self._pending_switch = None
-        if not results or not results[0].successful:
-            raise IbvsInputError(f"the tracker refused to switch to marker {marker_id}")
-        return True
+    def _call(self, request: ServiceRequest, now: float) -> None:
+        """Send the task's service request (one call at a time) and hand the answer back to the task."""
+        if self._pending is None:
+            client = self._tracker_parameters if isinstance(request, SwitchMarker) else self._gripper
+            if not client.service_is_ready():
+                return
+            if isinstance(request, SwitchMarker):
+                value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=int(request.marker_id))
+                future = client.call_async(SetParameters.Request(parameters=[Parameter(name="aruco_id", value=value)]))
+            else:
+                future = client.call_async(SetBool.Request(data=request.on))
+            self._pending = (request, future)
+            return
+        pending_request, future = self._pending
+        if not future.done():
+            return
+        self._pending = None
+        result = future.result()
+        if isinstance(pending_request, SwitchMarker):
+            success = bool(result.results) and result.results[0].successful
+            if not success:
+                self._count_fault(f"the tracker refused to switch to marker {pending_request.marker_id}")
+        else:
+            success = bool(result.success)
+        self.task.answer(pending_request, success, now, self.q)
 
-    def _task_motion(self, now: float) -> np.ndarray:
-        task = self.task
-        if (task.state, task.phase) == ("PLACE", "switch"):
-            if self._switch_tracker(self.place_marker):
-                self._switched_at = now
-                task.begin_place_servo()
-            return np.zeros(4)
-        if task.state == "IDLE" and self._switched_at is not None:
-            if self._switch_tracker(self.pick_marker):
-                self._switched_at = None
-            return np.zeros(4)
-        if task.suction_request is not None:
-            if self._pending_suction is None and self._gripper.service_is_ready():
-                self._pending_suction = self._gripper.call_async(SetBool.Request(data=task.suction_request))
-            elif self._pending_suction is not None and self._pending_suction.done():
-                result = self._pending_suction.result()
-                self._pending_suction = None
-                requested = task.suction_request
-                task.on_suction(bool(result.success) if requested else True, self.q)
-            return np.zeros(4)
-        if task.target is None:
-            return np.zeros(4)
-        velocity, reached = task.joint_move(self.q, self.kinematics.velocity_limits)
-        if reached:
-            task.advance(self.q)
-            return np.zeros(4)
-        return velocity
+    def _count_fault(self, message: str) -> None:
+        self.counters["faults"] += 1
+        self.counters["last_fault"] = message
 
     def _report_step(self, step, stamp) -> None:
         command = step.command
@@ -280,7 +252,7 @@ class IbvsControllerNode(Node):
                           "limited_by": command.limited_by, "velocity_scale": f"{command.velocity_scale:.3f}",
                           "position_limited": ",".join(command.position_limited),
                           "feedforward": str(self.feedforward).lower(), "integral_gain": f"{self.integral.gain:g}"}
-        status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state,
+        status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state.value,
                                   values=[KeyValue(key=k, value=v) for k, v in self.last_step.items()])
         array = DiagnosticArray(status=[status])
         array.header.stamp = stamp
@@ -291,12 +263,29 @@ class IbvsControllerNode(Node):
         msg.header.stamp = stamp
         self._command_pub.publish(msg)
 
+    def _load_setpoint(self, path: str) -> SetPoint:
+        setpoint = load_setpoint(path)
+        if setpoint.target_model and setpoint.target_model != self.target_model:
+            raise SetPointError(f"{path}: set-point of target model {setpoint.target_model!r}, "
+                                f"the controller expects {self.target_model!r}")
+        return setpoint
+
+    def _check_pair(self) -> None:
+        """Refuse set-points taught with another rectified pair than the one the cameras describe now."""
+        pair = rectified_pair_id(self.infos["left"].p, self.infos["right"].p)
+        for name, setpoint in (("set-point", self.task.pick_setpoint), ("place set-point", self.task.place_setpoint)):
+            if setpoint is not None and setpoint.calibration_id and setpoint.calibration_id != pair:
+                raise SetPointError(f"{name} taught with rectified pair {setpoint.calibration_id}, "
+                                    f"the cameras are pair {pair}: teach it again")
+
     def _on_enable(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
-        if request.data and self.setpoint is None:
-            response.success, response.message = False, "no set-point: teach one or give setpoint_file"
-            return response
-        self.task.enable(request.data)
-        response.success, response.message = True, self.task.state
+        if request.data and set(self.infos) == {"left", "right"}:
+            try:
+                self._check_pair()
+            except SetPointError as exc:
+                response.success, response.message = False, str(exc)
+                return response
+        response.success, response.message = self.task.enable(request.data)
         return response
 
     def _on_teach(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -304,13 +293,14 @@ class IbvsControllerNode(Node):
         if features is None or not features.valid.all() or set(self.infos) != {"left", "right"}:
             response.success, response.message = False, "the target is not fully seen in both images"
             return response
-        self.setpoint = SetPoint(left=features.left.copy(), right=features.right.copy(), points=features.points.copy(),
-                                 target_model=self.target_model,
-                                 calibration_id=rectified_calibration_id(self.infos["left"], self.infos["right"]))
+        setpoint = SetPoint(left=features.left.copy(), right=features.right.copy(), points=features.points.copy(),
+                            target_model=self.target_model,
+                            calibration_id=rectified_pair_id(self.infos["left"].p, self.infos["right"].p))
+        self.task.pick_setpoint = setpoint
         message = "set-point taught"
         if self.setpoint_path:
             try:
-                save_setpoint(self.setpoint, self.setpoint_path)
+                save_setpoint(setpoint, self.setpoint_path)
                 message += f" and saved to {self.setpoint_path}"
             except OSError as exc:
                 message += f" (not saved: {exc})"
@@ -318,11 +308,11 @@ class IbvsControllerNode(Node):
         return response
 
     def _report(self) -> None:
-        level = "error" if self.task.state == "FAULT" else "warn" if self.task.state == "LOST" else "ok"
-        self._diagnostics.publish(level, self.task.state, {**self.counters, **self.last_step,
-                                                           "phase": self.task.phase,
-                                                           "setpoint": self.setpoint_path or "(taught, unsaved)"
-                                                           if self.setpoint else "none"})
+        state = self.task.state
+        level = "error" if state == TaskState.FAULT else "warn" if state == TaskState.LOST else "ok"
+        saved = self.setpoint_path or "(taught, unsaved)"
+        self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, "phase": self.task.phase,
+                                                       "setpoint": saved if self.task.pick_setpoint else "none"})
 
     def on_shutdown(self) -> None:
         """The last word to the driver: a zero command."""

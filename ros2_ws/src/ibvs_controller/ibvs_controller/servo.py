@@ -11,14 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibvs_core.features import StereoFeatures
 from ibvs_controller.control_law import IbvsControlLaw, JointCommand
 from ibvs_controller.interaction import IBVS_MODES, interaction_matrix, stack_features
 from ibvs_controller.setpoint import SetPoint
 from ibvs_controller.total_jacobian import total_jacobian
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import JointLimits, ScaraKinematics
-from ibvs_core.errors import IbvsInputError
 
 MODES = IBVS_MODES
 MONO_DEPTHS = ("desired", "constant", "stereo")

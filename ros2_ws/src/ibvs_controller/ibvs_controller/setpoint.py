@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ibvs_core.files import read_yaml_mapping, write_atomically
 from ibvs_controller.interaction import stack_features
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.files import read_yaml_mapping, write_atomically
 
 
 class SetPointError(IbvsInputError):
@@ -48,9 +48,9 @@ def save_setpoint(setpoint: SetPoint, path: str | Path) -> None:
     """Write the set-point YAML atomically."""
     data = {"target_model": setpoint.target_model, "calibration_id": setpoint.calibration_id,
             "source": setpoint.source, "created": setpoint.created or time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-            "features": [{"id": i, "u_l": float(l[0]), "v_l": float(l[1]), "u_r": float(r[0]), "v_r": float(r[1]),
+            "features": [{"id": i, "u_l": float(lp[0]), "v_l": float(lp[1]), "u_r": float(rp[0]), "v_r": float(rp[1]),
                           "x": float(p[0]), "y": float(p[1]), "z": float(p[2])}
-                         for i, (l, r, p) in enumerate(zip(setpoint.left, setpoint.right, setpoint.points))]}
+                         for i, (lp, rp, p) in enumerate(zip(setpoint.left, setpoint.right, setpoint.points))]}
     write_atomically(path, yaml.safe_dump(data, sort_keys=False))
 
 

@@ -1,62 +1,221 @@
-"""The pick-and-place task around the servo law: a small state machine, no ROS.
+"""The pick-and-place task around the servo law: a pure state machine, no ROS.
 
-States (published): IDLE -> SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE; LOST while the target's
-features are not all seen (zero command, back to SERVOING when they return); FAULT on bad input.
-GRASP: move the tool by ``grasp_offset`` (flange frame: the servo set-point has the part under the camera
-rig, so the tool moves over it by the rig's offset and descends by the offset's z, blind), switch the
-suction on, lift back. PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch
-the tracker to the fixture's marker and servo on it to the place set-point (fine), descend, release, lift.
-Joint-space moves are proportional and scaled into the joint velocity limits.
+States (published as ``STATE`` or ``STATE:phase``): IDLE -> SERVOING -> CONVERGED -> GRASP -> PLACE -> IDLE;
+LOST while the target's features are not all usable (zero command, back to SERVOING when they return);
+FAULT on bad input.
+
+- GRASP: move the tool by ``grasp_offset`` (flange frame: the servo set-point has the part under the camera
+  rig, so the tool moves over it by the rig's offset and descends by the offset's z, blind), switch the
+  suction on, lift back.
+- PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch the tracker to the
+  fixture's marker and servo on it to the place set-point (fine), descend, release, lift; then switch the
+  tracker back to the part's marker.
+
+Joint-space moves are proportional and scaled into the joint velocity limits. :meth:`Task.step` is called
+once per frame with what the node knows (:class:`TaskInputs`) and a function that computes the servo law
+for a set-point; it returns the joint command and, where the task waits on a service, the request
+(:class:`SwitchMarker`, :class:`SetSuction`) that the node sends and answers through :meth:`Task.answer`.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
+from ibvs_controller.servo import ServoStep
+from ibvs_controller.setpoint import SetPoint, SetPointError
 from scara_description.kinematics import ScaraKinematics, UnreachablePoseError
 from scara_description.transforms import homogeneous
 
-STATES = ("IDLE", "SERVOING", "CONVERGED", "GRASP", "PLACE", "LOST", "FAULT")
 QUILL = 2
+
+
+class TaskState(StrEnum):
+    """The task's published states."""
+
+    IDLE = "IDLE"
+    SERVOING = "SERVOING"
+    LOST = "LOST"
+    CONVERGED = "CONVERGED"
+    GRASP = "GRASP"
+    PLACE = "PLACE"
+    FAULT = "FAULT"
+
+
+@dataclass(frozen=True)
+class SwitchMarker:
+    """Ask the feature tracker to follow another ArUco marker."""
+
+    marker_id: int
+
+
+@dataclass(frozen=True)
+class SetSuction:
+    """Switch the gripper's suction on or off."""
+
+    on: bool
+
+
+ServiceRequest = SwitchMarker | SetSuction
 
 
 @dataclass
 class TaskSettings:
-    """Convergence and motion parameters of the task."""
+    """Convergence, motion and marker parameters of the task."""
 
     converge_px: float = 1.5
     converge_hold_s: float = 0.3
     auto_grasp: bool = False
     grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     place_joints: tuple[float, ...] = ()
+    pick_marker_id: int = 0
+    place_marker_id: int = 1
+    switch_settle_s: float = 0.1
     move_gain: float = 2.0
     move_tolerance: float = 0.002
 
 
+@dataclass(frozen=True)
+class TaskInputs:
+    """What the node knows when a frame arrives."""
+
+    now: float
+    q: np.ndarray | None
+    features_usable: bool
+    ready: bool
+    velocity_limits: np.ndarray
+
+
+@dataclass(frozen=True)
+class TaskStep:
+    """The task's answer to one frame."""
+
+    command: np.ndarray
+    request: ServiceRequest | None = None
+    servo: ServoStep | None = None
+    servo_active: bool = False
+    lost: bool = False
+
+
+def _zero(**kwargs: object) -> TaskStep:
+    return TaskStep(command=np.zeros(4), **kwargs)
+
+
 @dataclass
 class Task:
-    """Which state the task is in and what the next joint-space target is."""
+    """Which state the task is in, its set-points and what the next joint-space target is."""
 
     settings: TaskSettings
-    state: str = "IDLE"
+    kinematics: ScaraKinematics = field(default_factory=ScaraKinematics)
+    pick_setpoint: SetPoint | None = None
+    place_setpoint: SetPoint | None = None
+    state: TaskState = TaskState.IDLE
     phase: str = ""
     converged_since: float | None = None
     target: np.ndarray | None = None
     suction_request: bool | None = None
+    switched_at: float | None = None
     history: list[str] = field(default_factory=list)
 
-    def set_state(self, state: str, phase: str = "") -> None:
-        """Enter a state (and a phase of GRASP / PLACE)."""
+    @property
+    def status(self) -> str:
+        """``STATE`` or ``STATE:phase``, as published."""
+        return self.state.value + (f":{self.phase}" if self.phase else "")
+
+    @property
+    def servoing(self) -> bool:
+        """Whether the servo law drives the robot now (on the part or on the fixture)."""
+        return self.state in (TaskState.SERVOING, TaskState.CONVERGED) or \
+            (self.state, self.phase) == (TaskState.PLACE, "servo")
+
+    def set_state(self, state: TaskState, phase: str = "") -> None:
+        """Enter a state (and a phase of GRASP / PLACE / FAULT)."""
         if (state, phase) != (self.state, self.phase):
-            self.history.append(f"{state}{':' + phase if phase else ''}")
+            self.history.append(f"{state.value}{':' + phase if phase else ''}")
         self.state, self.phase = state, phase
 
-    def enable(self, on: bool) -> None:
-        """Start servoing, or stop everything (IDLE)."""
+    def enable(self, on: bool) -> tuple[bool, str]:
+        """Start servoing, or stop everything (IDLE); refused without a pick set-point."""
+        if on and self.pick_setpoint is None:
+            return False, "no set-point: teach one or give setpoint_file"
         self.converged_since = None
         self.target = None
-        self.set_state("SERVOING" if on else "IDLE")
+        self.suction_request = None
+        self.set_state(TaskState.SERVOING if on else TaskState.IDLE)
+        return True, self.state.value
+
+    def on_bad_input(self) -> None:
+        """A malformed input while the task runs: FAULT (the node sends a zero command)."""
+        if self.state != TaskState.IDLE:
+            self.set_state(TaskState.FAULT, "bad input")
+
+    def step(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
+        """The command for this frame: the servo law while servoing, joint-space moves in GRASP / PLACE,
+        zero otherwise (and whenever a service request is outstanding)."""
+        if self.state == TaskState.IDLE and self.switched_at is not None:
+            return _zero(request=SwitchMarker(self.settings.pick_marker_id))
+        if self.state in (TaskState.IDLE, TaskState.FAULT) or inputs.q is None or not inputs.ready:
+            return _zero()
+        placing = self.state == TaskState.PLACE
+        if self.state in (TaskState.SERVOING, TaskState.LOST, TaskState.CONVERGED) or \
+                (placing and self.phase == "servo"):
+            return self._servo(inputs, servo, placing)
+        return self._motion(inputs)
+
+    def _servo(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep], placing: bool) -> TaskStep:
+        setpoint = self.place_setpoint if placing else self.pick_setpoint
+        if setpoint is None:
+            raise SetPointError("no set-point" + (" for placing (place_setpoint_file)" if placing else
+                                                   ": teach one (/ibvs/teach_setpoint) or give setpoint_file"))
+        if placing and inputs.now <= (self.switched_at or 0.0) + self.settings.switch_settle_s:
+            return _zero(servo_active=True)
+        if not inputs.features_usable:
+            lost = self.state != TaskState.LOST
+            if not placing:
+                self.set_state(TaskState.LOST)
+            return _zero(lost=lost, servo_active=placing)
+        if self.state == TaskState.LOST:
+            self.set_state(TaskState.SERVOING)
+        if self.state == TaskState.CONVERGED and self.settings.auto_grasp:
+            self.begin_grasp(inputs.q)
+            return _zero()
+        step = servo(setpoint)
+        if self.on_servo_error(step.max_point_error_px, inputs.now):
+            if placing:
+                self.begin_place_descent(inputs.q)
+            elif self.state == TaskState.SERVOING:
+                self.set_state(TaskState.CONVERGED)
+        return TaskStep(command=step.command.velocity, servo=step, servo_active=True)
+
+    def _motion(self, inputs: TaskInputs) -> TaskStep:
+        if (self.state, self.phase) == (TaskState.PLACE, "switch"):
+            return _zero(request=SwitchMarker(self.settings.place_marker_id))
+        if self.suction_request is not None:
+            return _zero(request=SetSuction(self.suction_request))
+        if self.target is None:
+            return _zero()
+        velocity, reached = self.joint_move(inputs.q, inputs.velocity_limits)
+        if reached:
+            self.advance(inputs.q)
+            return _zero()
+        return TaskStep(command=velocity)
+
+    def answer(self, request: ServiceRequest, success: bool, now: float, q: np.ndarray | None) -> None:
+        """The node's service call for ``request`` has returned ``success``."""
+        if isinstance(request, SetSuction):
+            if self.suction_request == request.on and q is not None:
+                self.on_suction(success if request.on else True, q)
+            return
+        if (self.state, self.phase) == (TaskState.PLACE, "switch"):
+            if not success:
+                self.set_state(TaskState.FAULT, f"the tracker refused marker {request.marker_id}")
+                return
+            self.switched_at = now
+            self.begin_place_servo()
+        elif self.state == TaskState.IDLE:
+            self.switched_at = None
 
     def on_servo_error(self, max_point_error_px: float, now: float) -> bool:
         """Track convergence; True once every feature has stayed within ``converge_px`` for ``converge_hold_s``."""
@@ -70,32 +229,32 @@ class Task:
     def begin_place_servo(self) -> None:
         """The tracker now sees the fixture's marker: servo on the place set-point."""
         self.converged_since = None
-        self.set_state("PLACE", "servo")
+        self.set_state(TaskState.PLACE, "servo")
 
     def begin_place_descent(self, q: np.ndarray) -> None:
         """Converged above the fixture: descend by the grasp descent."""
         self.target = q.copy()
         self.target[QUILL] += self.descent
-        self.set_state("PLACE", "descend")
+        self.set_state(TaskState.PLACE, "descend")
 
     @property
     def descent(self) -> float:
         """Quill travel from the servo height to the grasp (m)."""
         return float(self.settings.grasp_offset[2])
 
-    def begin_grasp(self, q: np.ndarray, kinematics: ScaraKinematics) -> None:
+    def begin_grasp(self, q: np.ndarray) -> None:
         """From CONVERGED: the joints that put the tool ``grasp_offset`` (flange frame) away from here."""
-        flange = kinematics.forward(q)
+        flange = self.kinematics.forward(q)
         grasp = flange @ homogeneous(np.eye(3), np.array(self.settings.grasp_offset, dtype=float))
         yaw = float(np.arctan2(flange[1, 0], flange[0, 0]))
         try:
-            target = kinematics.inverse(grasp[:3, 3], yaw, elbow_up=bool(q[1] >= 0.0))
+            target = self.kinematics.inverse(grasp[:3, 3], yaw, elbow_up=bool(q[1] >= 0.0))
         except UnreachablePoseError as exc:
-            self.set_state("FAULT", f"grasp unreachable: {exc}")
+            self.set_state(TaskState.FAULT, f"grasp unreachable: {exc}")
             return
         target[3] = q[3] + (target[3] - q[3] + np.pi) % (2 * np.pi) - np.pi
         self.target = target
-        self.set_state("GRASP", "descend")
+        self.set_state(TaskState.GRASP, "descend")
 
     def joint_move(self, q: np.ndarray, velocity_limits: np.ndarray) -> tuple[np.ndarray, bool]:
         """Velocity toward the joint target (scaled into the limits) and whether it is reached."""
@@ -107,33 +266,33 @@ class Task:
 
     def advance(self, q: np.ndarray) -> None:
         """The next phase once a joint-space move has reached its target."""
-        if (self.state, self.phase) == ("GRASP", "descend"):
+        if (self.state, self.phase) == (TaskState.GRASP, "descend"):
             self.suction_request = True
-            self.set_state("GRASP", "grip")
-        elif (self.state, self.phase) == ("GRASP", "lift"):
+            self.set_state(TaskState.GRASP, "grip")
+        elif (self.state, self.phase) == (TaskState.GRASP, "lift"):
             self.target = np.array(self.settings.place_joints, dtype=float)
-            self.set_state("PLACE", "move")
-        elif (self.state, self.phase) == ("PLACE", "move"):
+            self.set_state(TaskState.PLACE, "move")
+        elif (self.state, self.phase) == (TaskState.PLACE, "move"):
             self.target = None
-            self.set_state("PLACE", "switch")
-        elif (self.state, self.phase) == ("PLACE", "descend"):
+            self.set_state(TaskState.PLACE, "switch")
+        elif (self.state, self.phase) == (TaskState.PLACE, "descend"):
             self.suction_request = False
-            self.set_state("PLACE", "release")
-        elif (self.state, self.phase) == ("PLACE", "lift"):
+            self.set_state(TaskState.PLACE, "release")
+        elif (self.state, self.phase) == (TaskState.PLACE, "lift"):
             self.target = None
-            self.set_state("IDLE", "done")
+            self.set_state(TaskState.IDLE, "done")
 
     def on_suction(self, held: bool, q: np.ndarray) -> None:
         """The driver answered a suction request: lift after grip/release (FAULT if nothing was gripped)."""
         self.suction_request = None
         if self.phase == "grip":
             if not held:
-                self.set_state("FAULT", "nothing gripped")
+                self.set_state(TaskState.FAULT, "nothing gripped")
                 return
             self.target = q.copy()
             self.target[QUILL] -= self.descent
-            self.set_state("GRASP", "lift")
+            self.set_state(TaskState.GRASP, "lift")
         elif self.phase == "release":
             self.target = q.copy()
             self.target[QUILL] -= self.descent
-            self.set_state("PLACE", "lift")
+            self.set_state(TaskState.PLACE, "lift")

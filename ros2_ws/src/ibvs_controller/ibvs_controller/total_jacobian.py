@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ibvs_core.validation import as_finite_array
 from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import twist_transform
-from ibvs_core.validation import as_finite_array
 
 
 def flange_to_camera_twist(flange_pose: np.ndarray, flange_to_camera: np.ndarray) -> np.ndarray:

@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.control_law import (ControlLawError, IbvsControlLaw, condition_number,
-                                         damped_pseudo_inverse)
+from ibvs_controller.control_law import ControlLawError, IbvsControlLaw, condition_number, damped_pseudo_inverse
 from scara_description.kinematics import JointLimits, ScaraKinematics
 
 KIN = ScaraKinematics()
@@ -120,7 +119,8 @@ def test_bad_gain_is_refused():
 def test_the_integral_term_removes_the_lag_of_a_constant_target_velocity():
     from ibvs_controller.control_law import ErrorIntegral
 
-    def steady_error(integral, gain=0.8, drift=np.array([20.0, -10.0]), period=1 / 30, seconds=30.0):
+    def steady_error(integral, gain=0.8, drift=(20.0, -10.0), period=1 / 30, seconds=30.0):
+        drift = np.array(drift)
         error = np.zeros(2)
         for _ in range(int(seconds / period)):
             term = integral.term(2)

@@ -2,13 +2,17 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.interaction import (InvalidFeatureError, general_stereo_interaction_matrix,
-                                         point_interaction_matrix, stereo_interaction_matrix)
+from ibvs_controller.interaction import (
+    InvalidFeatureError,
+    general_stereo_interaction_matrix,
+    point_interaction_matrix,
+    stereo_interaction_matrix,
+)
+from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
 from scara_description.finite_difference import camera_motion_jacobian
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
-from ibvs_core.errors import IbvsInputError
 
 CAMERA = PinholeCamera(fx=622.0, fy=618.0, cx=320.0, cy=241.0)
 RNG = np.random.default_rng(42)

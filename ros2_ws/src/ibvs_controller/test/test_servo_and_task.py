@@ -1,15 +1,14 @@
-"""The servo step on matched features, set-point files, and the pick-and-place state machine."""
+"""The servo step on matched features and set-point files."""
 import numpy as np
 import pytest
 
-from ibvs_core.features import StereoFeatures
 from ibvs_controller.kinematic_loop import camera_points, observe, table_square
 from ibvs_controller.servo import ServoSettings, servo_step
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
-from ibvs_controller.task import Task, TaskSettings
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
-from ibvs_core.errors import IbvsInputError
 
 KIN = ScaraKinematics()
 RIG = StereoRig()
@@ -80,51 +79,3 @@ def test_setpoint_files_round_trip_and_refuse_bad_content(tmp_path):
         load_setpoint(tmp_path / "empty.yaml")
     with pytest.raises(SetPointError, match="cannot read"):
         load_setpoint(tmp_path / "absent.yaml")
-
-
-def test_task_runs_grasp_and_place_phases_in_order():
-    task = Task(TaskSettings(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05),
-                             place_joints=(0.5, 0.5, 0.02, 0.0)))
-    task.enable(True)
-    assert not task.on_servo_error(0.5, 10.0)
-    assert not task.on_servo_error(1.2, 10.1)
-    assert not task.on_servo_error(0.5, 10.2)
-    assert task.on_servo_error(0.5, 10.45)
-    q = np.array([0.3, 1.2, 0.02, 0.3])
-    task.begin_grasp(q, KIN)
-    assert task.state == "GRASP"
-    moved = np.linalg.inv(KIN.forward(q)) @ KIN.forward(task.target)
-    np.testing.assert_allclose(moved[:3, 3], [0.0, 0.06, 0.05], atol=1e-9)
-    np.testing.assert_allclose(moved[:3, :3], np.eye(3), atol=1e-9)
-    moved_quill = task.target[2]
-    velocity, reached = task.joint_move(q, KIN.velocity_limits)
-    assert velocity[2] > 0 and not reached
-    task.advance(task.target)
-    assert (task.phase, task.suction_request) == ("grip", True)
-    task.on_suction(True, task.target)
-    assert task.phase == "lift" and task.target[2] == pytest.approx(moved_quill - 0.05)
-    task.advance(task.target)
-    assert task.phase == "move"
-    np.testing.assert_allclose(task.target, [0.5, 0.5, 0.02, 0.0])
-    task.advance(task.target)
-    assert task.phase == "switch" and task.target is None
-    task.begin_place_servo()
-    assert task.phase == "servo"
-    q_above = np.array([0.5, 0.5, 0.02, 0.0])
-    task.begin_place_descent(q_above)
-    assert task.phase == "descend" and task.target[2] == pytest.approx(0.07)
-    task.advance(task.target)
-    assert (task.phase, task.suction_request) == ("release", False)
-    task.on_suction(True, task.target)
-    assert task.phase == "lift"
-    task.advance(task.target)
-    assert (task.state, task.phase) == ("IDLE", "done")
-    assert task.history[-1] == "IDLE:done"
-
-
-def test_failed_grip_is_a_fault():
-    task = Task(TaskSettings(auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05)))
-    task.begin_grasp(np.array([0.3, 1.2, 0.02, 0.0]), KIN)
-    task.advance(task.target)
-    task.on_suction(False, task.target)
-    assert task.state == "FAULT"

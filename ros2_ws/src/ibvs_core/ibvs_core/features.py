@@ -26,7 +26,7 @@ class StereoFeatures:
     points: np.ndarray
 
     @classmethod
-    def empty(cls, count: int) -> "StereoFeatures":
+    def empty(cls, count: int) -> StereoFeatures:
         """N features, none valid."""
         nan2 = np.full((count, 2), np.nan)
         return cls(np.arange(count), np.zeros(count, bool), nan2.copy(), nan2.copy(), np.full((count, 3), np.nan))

@@ -5,7 +5,7 @@ with these helpers and raises an :class:`~ibvs_core.errors.IbvsInputError` (or a
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -18,12 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
+from ibvs_core.files import write_atomically
 from ibvs_experiments.pick_and_place import build_parser, run_trial
 from ibvs_experiments.trial_metrics import json_ready
-from ibvs_core.files import write_atomically
 
 CASES = {
     "frame_drops_20pct": (("drop_rate=0.2",), "realtime", "servo goes on between frames; converges"),

@@ -19,33 +19,29 @@ feed-forward of Eq. 30 (``--no-feedforward`` keeps it off); ``--integral-gain`` 
 from __future__ import annotations
 
 import argparse
-from collections import Counter
 import json
 import math
 import sys
 import time
+from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
 from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile, record_topics, with_recorder
-from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
-from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
-from ibvs_core.files import write_atomically
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
+from ibvs_common.stamps import stamp_key, stamp_to_seconds
 from ibvs_controller.setpoint import save_setpoint
+from ibvs_core.files import write_atomically
+from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
+from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario
 from target_predictor.estimators import ESTIMATORS
 
 SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
-
-
-def stamp_key(stamp) -> tuple[int, int]:
-    """Hashable stamp."""
-    return stamp.sec, stamp.nanosec
 
 
 def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ...]:
@@ -161,12 +157,12 @@ class Monitor:
                 self.converged_step = dict(self.last_step)
 
     def _on_joints(self, msg) -> None:
-        self.sim_time = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.sim_time = stamp_to_seconds(msg.header.stamp)
         self.positions.append(np.array(msg.position))
 
     def _on_step(self, msg) -> None:
         self.last_step = {kv.key: kv.value for kv in msg.status[0].values}
-        self.steps.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9,
+        self.steps.append((stamp_to_seconds(msg.header.stamp),
                            float(self.last_step["max_point_error_px"]), float(self.last_step["mean_point_error_px"]),
                            float(self.last_step["gain"])))
         self.limited.append(self.last_step["limited_by"] + ":" + self.last_step["position_limited"])

@@ -40,19 +40,19 @@ import sys
 import tempfile
 import time
 import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import yaml
 
+from ibvs_controller.servo import ServoSettings, servo_step
+from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import StereoFeatures
 from ibvs_core.files import write_atomically
-from ibvs_controller.servo import ServoSettings, servo_step
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.transforms import invert_transform
-from ibvs_core.errors import IbvsInputError
 from scara_driver_sim.safety import CommandRejected, SafetyGate
 
 POSITION_TOLERANCE = 1e-3

@@ -12,14 +12,14 @@ both set-point YAMLs and a parameter file for ``ibvs_controller``.
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import yaml
 
-from ibvs_core.files import write_atomically
 from ibvs_controller.setpoint import SetPoint, save_setpoint
+from ibvs_core.files import write_atomically
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
@@ -27,8 +27,12 @@ from scara_description.transforms import homogeneous, invert_transform, rot_z
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import PartTrajectory, Scenario, load_scenario
 from scara_driver_sim.world import fixture_marker_pose, part_features
-from stereo_camera.calibration_io import (CameraCalibration, StereoExtrinsics, save_camera_info_yaml,
-                                          save_extrinsics_yaml)
+from stereo_camera.calibration_io import (
+    CameraCalibration,
+    StereoExtrinsics,
+    save_camera_info_yaml,
+    save_extrinsics_yaml,
+)
 from stereo_camera.rectification import StereoRectifier
 
 CONTACT_GAP = 0.003
@@ -88,7 +92,8 @@ def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, 
             raw = camera.project(points) if not any(spec.distortion) else _distorted(points, k, spec.distortion)
             pixels.append(rectifier.rectify_points(side, raw))
         return SetPoint(left=pixels[0], right=pixels[1], points=in_left @ rectifier.left_rotation.T,
-                        target_model=model, source=f"ground truth of {scenario_path.name}")
+                        target_model=model, calibration_id=rectifier.pair_id,
+                        source=f"ground truth of {scenario_path.name}")
 
     x, y, yaw = PartTrajectory(scenario).pose(0.0)
     features = part_features(scenario.part).points

@@ -22,17 +22,17 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import yaml
 
+from ibvs_common.paths import package_share
+from ibvs_core.files import write_atomically
 from ibvs_experiments.pick_and_place import build_parser, run_trial
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_experiments.trial_metrics import json_ready, tracking_figures
-from ibvs_core.files import write_atomically
-from ibvs_common.paths import package_share
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario
 

@@ -11,7 +11,7 @@ from std_msgs.msg import Header
 from ibvs_common.feature_cloud import to_cloud
 from ibvs_core.features import StereoFeatures
 from ibvs_core.files import write_atomically
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 
 BAD_START = [
     ("ibvs_controller", "ibvs_controller_node", ["-p", "gain:=100.0"], "gain"),
@@ -95,7 +95,7 @@ def test_the_controller_answers_garbage_features_with_zero_and_stays_up(ros_env,
         for cloud in bad_clouds():
             count = len(commands)
             features.publish(cloud)
-            assert wait_until(probe, lambda: len(commands) > count, 10.0), process.lines
+            assert wait_until(probe, lambda count=count: len(commands) > count, 10.0), process.lines
             assert not any(commands[-1].velocity), "zero motion on bad input"
         assert process.poll() is None
 

@@ -51,7 +51,7 @@ def test_record_topics_expand_default_and_the_recorder_is_stopped_last():
     from ibvs_bringup.launcher import Profile, record_topics, with_recorder
     from ibvs_tools.recorder import DEFAULT_TOPICS
 
-    topics = record_topics("default,/stereo/left/image_rect, /joint_states")
+    topics = record_topics("default,/stereo/left/image_rect, joint_states")
     assert topics[:len(DEFAULT_TOPICS)] == DEFAULT_TOPICS and topics[-1] == "/stereo/left/image_rect"
     assert len(topics) == len(set(topics))
     profile = with_recorder(Profile("p", "d", True), ["/a", "/b"], "x.mcap")

@@ -4,7 +4,8 @@
 (messages as readable fields; images and feature clouds summarised, as ``ibvs_inspect echo`` shows them);
 ``extract FILE TOPIC --csv OUT`` (one row a message: log time, stamp and every scalar field; the
 key/values of a DiagnosticArray such as ``/ibvs/step`` as columns); ``plot FILE --key KEY [--topic T]
---out PNG`` (a numeric field or diagnostic key against time, e.g. ``error_norm_px`` of ``/ibvs/step``).
+--out PNG`` (a numeric field or diagnostic key against the messages' header stamps, e.g. ``error_norm_px``
+of ``/ibvs/step``; the line breaks where the topic was silent, e.g. between the pick and the place servo).
 Messages are decoded with the installed message classes (``rclpy.serialization``).
 """
 from __future__ import annotations
@@ -12,9 +13,8 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
-from collections import defaultdict
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Iterator, Sequence
 
 import yaml
 
@@ -80,6 +80,40 @@ def rows(path: Path, topic: str) -> list[dict[str, object]]:
             read_messages(path, [topic])]
 
 
+def message_time(row: dict[str, object]) -> float:
+    """A row's time: its header stamp (s) where it has one, else its log time."""
+    if "header.stamp.sec" in row and "header.stamp.nanosec" in row:
+        return float(row["header.stamp.sec"]) + 1e-9 * float(row["header.stamp.nanosec"])
+    return float(row["log_time_s"])
+
+
+def plot_series(table: Sequence[dict[str, object]], keys: Sequence[str],
+                gap_factor: float = 5.0) -> dict[str, tuple[list[float], list[float]]]:
+    """Per key, the (time since the first message, value) points to draw, with a NaN between two messages
+    further apart than ``gap_factor`` times the median period, so the line breaks there."""
+    times = [message_time(row) for row in table]
+    start = min(times)
+    periods = sorted(b - a for a, b in zip(times, times[1:]) if b > a)
+    gap = gap_factor * periods[len(periods) // 2] if periods else float("inf")
+    series: dict[str, tuple[list[float], list[float]]] = {}
+    for key in keys:
+        xs: list[float] = []
+        ys: list[float] = []
+        for time_s, row in zip(times, table):
+            try:
+                value = float(row[key])
+            except (KeyError, TypeError, ValueError):
+                continue
+            if xs and time_s - start - xs[-1] > gap:
+                xs.append(xs[-1])
+                ys.append(float("nan"))
+            xs.append(time_s - start)
+            ys.append(value)
+        if xs:
+            series[key] = (xs, ys)
+    return series
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(prog="ibvs_bag", description=__doc__.splitlines()[0])
@@ -132,24 +166,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    series = defaultdict(list)
-    start = table[0]["log_time_s"]
-    for row in table:
-        for key in keys:
-            if key in row:
-                try:
-                    series[key].append((row["log_time_s"] - start, float(row[key])))
-                except (TypeError, ValueError):
-                    pass
+    series = plot_series(table, keys)
     figure, axis = plt.subplots(figsize=(9, 4))
-    for key, points in series.items():
-        axis.plot(*zip(*points), label=key)
-    axis.set(xlabel="time since the first message (s, wall)", ylabel=", ".join(keys), title=f"{args.topic} in {args.file.name}")
+    for key, (xs, ys) in series.items():
+        axis.plot(xs, ys, label=key)
+    axis.set(xlabel="time since the first message (s, header stamps)", ylabel=", ".join(keys),
+             title=f"{args.topic} in {args.file.name}")
     axis.grid(True, alpha=0.3)
     axis.legend()
     figure.tight_layout()
     figure.savefig(args.out, dpi=90)
-    print(f"{sum(len(p) for p in series.values())} points of {list(series)} -> {args.out}")
+    print(f"{sum(len(xs) for xs, _ in series.values())} points of {list(series)} -> {args.out}")
     return 0 if series else 1
 
 

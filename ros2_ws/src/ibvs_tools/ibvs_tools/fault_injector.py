@@ -19,7 +19,7 @@ import heapq
 import itertools
 import time
 from collections import deque
-from typing import Sequence
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -32,6 +32,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.image_conversion import from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.stamps import stamp_to_seconds
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 
 FAULTS = {"drop_rate": (0.0, 0.0, 1.0), "delay_s": (0.0, 0.0, 5.0), "jitter_s": (0.0, 0.0, 5.0),
@@ -67,16 +68,16 @@ class FaultInjectorNode(Node):
         declare(self, "start_s", 0.0, "image time at which the faults start (s)", minimum=0.0, maximum=1e9)
         declare(self, "duration_s", -1.0, "how long they last (s); < 0: until the end", minimum=-1.0, maximum=1e9)
         self.rng = np.random.default_rng(declare(self, "seed", 0, "random seed", minimum=0, maximum=2**31 - 1))
-        self._image_pubs = {side: self.create_publisher(Image, f"/faults/{side}/image_raw", qos_profile_sensor_data)
+        self._image_pubs = {side: self.create_publisher(Image, f"faults/{side}/image_raw", qos_profile_sensor_data)
                             for side in ("left", "right")}
-        self._info_pubs = {side: self.create_publisher(CameraInfo, f"/faults/{side}/camera_info", qos_profile_sensor_data)
+        self._info_pubs = {side: self.create_publisher(CameraInfo, f"faults/{side}/camera_info", qos_profile_sensor_data)
                            for side in ("left", "right")}
         self._sync = ExactTimeSynchronizer(("left", "right"), self._on_pair)
         self._infos: dict[str, CameraInfo] = {}
         for side in ("left", "right"):
-            self.create_subscription(Image, f"/stereo/{side}/image_raw", lambda m, s=side: self._sync.add(s, m),
+            self.create_subscription(Image, f"stereo/{side}/image_raw", lambda m, s=side: self._sync.add(s, m),
                                      qos_profile_sensor_data)
-            self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info",
+            self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
                                      lambda m, s=side: self._infos.__setitem__(s, m), qos_profile_sensor_data)
         self._history: deque[Image] = deque(maxlen=31)
         self._queue: list = []
@@ -97,7 +98,7 @@ class FaultInjectorNode(Node):
     def _on_pair(self, left: Image, right: Image) -> None:
         self.counts["pairs"] += 1
         self._history.append(right)
-        stamp_s = left.header.stamp.sec + left.header.stamp.nanosec * 1e-9
+        stamp_s = stamp_to_seconds(left.header.stamp)
         faults = self._faults()
         if not self._active(stamp_s) or set(self._infos) != {"left", "right"}:
             self._publish(left, right)

@@ -14,27 +14,41 @@ import argparse
 import os
 import sys
 import time
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import yaml
+
+from ibvs_core.errors import IbvsInputError
 
 ARRAY_PREVIEW = 8
 SUMMARISED_TYPES = {"sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/PointCloud2"}
 
 
+class InspectError(IbvsInputError):
+    """What the user asked for is not in the graph (topic, service) or did not answer."""
+
+
 def to_readable(msg: Any) -> Any:
-    """A message as nested dicts and lists, long arrays shortened."""
+    """A message as nested dicts, lists and plain Python scalars (YAML-safe), long arrays shortened; a
+    ``byte`` field (e.g. DiagnosticStatus ``level``) is its number."""
     if hasattr(msg, "get_fields_and_field_types"):
-        return {name: to_readable(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
+        return {name: (getattr(msg, name)[0] if kind == "byte" and len(getattr(msg, name)) == 1
+                       else to_readable(getattr(msg, name)))
+                for name, kind in msg.get_fields_and_field_types().items()}
     if isinstance(msg, (bytes, bytearray)) or (isinstance(msg, np.ndarray) and msg.dtype == np.uint8):
         return f"<{len(msg)} bytes>"
     if isinstance(msg, (list, tuple, np.ndarray)) or type(msg).__name__ == "array":
         items = list(msg)
         shown = [to_readable(v) for v in items[:ARRAY_PREVIEW]]
         return shown if len(items) <= ARRAY_PREVIEW else shown + [f"... ({len(items)} items)"]
-    if isinstance(msg, float):
-        return round(msg, 6)
+    if isinstance(msg, (bool, np.bool_)):
+        return bool(msg)
+    if isinstance(msg, (int, np.integer)):
+        return int(msg)
+    if isinstance(msg, (float, np.floating)):
+        return round(float(msg), 6)
     return msg
 
 
@@ -109,7 +123,7 @@ class Inspector:
             if topic in types:
                 return types[topic][0]
             if time.monotonic() > deadline:
-                raise SystemExit(f"ibvs_inspect: no topic {topic} in domain {os.environ.get('ROS_DOMAIN_ID')}")
+                raise InspectError(f"no topic {topic} in domain {os.environ.get('ROS_DOMAIN_ID')}")
             self.spin_for(0.2)
 
     def subscribe(self, topic: str, callback, raw: bool = False, wait: float = 5.0) -> str:
@@ -123,14 +137,14 @@ class Inspector:
         return type_name
 
     def call(self, service_type, name: str, request, wait: float = 10.0):
-        """Call a service and return its response (SystemExit when it does not answer)."""
+        """Call a service and return its response (:class:`InspectError` when it does not answer)."""
         client = self.node.create_client(service_type, name)
         if not client.wait_for_service(timeout_sec=wait):
-            raise SystemExit(f"ibvs_inspect: service {name} not available")
+            raise InspectError(f"service {name} not available")
         future = client.call_async(request)
         self.spin_for(wait, future.done)
         if not future.done():
-            raise SystemExit(f"ibvs_inspect: {name} did not answer")
+            raise InspectError(f"{name} did not answer")
         return future.result()
 
 
@@ -236,11 +250,11 @@ def command_call(inspector: Inspector, args: argparse.Namespace) -> int:
         response = inspector.call(Trigger, args.service, Trigger.Request())
     elif types == ["std_srvs/srv/SetBool"]:
         if args.value not in ("true", "false"):
-            raise SystemExit(f"ibvs_inspect: {args.service} is a SetBool service: give true or false")
+            raise InspectError(f"{args.service} is a SetBool service: give true or false")
         response = inspector.call(SetBool, args.service, SetBool.Request(data=args.value == "true"))
     else:
-        raise SystemExit(f"ibvs_inspect: {args.service} is {types or 'not available'}; "
-                         "only std_srvs Trigger and SetBool services can be called")
+        raise InspectError(f"{args.service} is {types or 'not available'}; "
+                           "only std_srvs Trigger and SetBool services can be called")
     print(f"{args.service}: {'success' if response.success else 'FAILED'}: {response.message}")
     return 0 if response.success else 1
 
@@ -295,6 +309,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         handlers = {"echo": command_echo, "hz": command_rate, "bw": command_rate, "params": command_params,
                     "set": command_set, "call": command_call}
         return handlers[args.command](inspector, args)
+    except InspectError as exc:
+        print(f"ibvs_inspect: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 130
     finally:

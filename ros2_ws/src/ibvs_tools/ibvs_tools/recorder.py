@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from mcap.writer import CompressionType, Writer
 from rclpy.clock import Clock, ClockType
@@ -23,8 +23,8 @@ from ibvs_common.msg_definitions import MessageDefinitionError, full_definition,
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 
-DEFAULT_TOPICS = ["/joint_states", "/scara/joint_velocity_cmd", "/features/stereo", "/target/prediction",
-                  "/ibvs/step", "/ibvs/status", "/sim/target_pose", "/diagnostics"]
+DEFAULT_TOPICS = ["joint_states", "scara/joint_velocity_cmd", "features/stereo", "target/prediction",
+                  "ibvs/step", "ibvs/status", "sim/target_pose", "/diagnostics"]
 COMPRESSIONS = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD}
 
 
@@ -33,7 +33,10 @@ class RecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__("ibvs_recorder")
-        self.topics = list(declare(self, "topics", DEFAULT_TOPICS, "topics to record", read_only=True))
+        self.topics = list(dict.fromkeys(
+            self.resolve_topic_name(topic) for topic in
+            declare(self, "topics", DEFAULT_TOPICS, "topics to record (relative names resolve in the recorder's "
+                    "namespace)", read_only=True)))
         output = declare(self, "output", "", "MCAP file to write (default: recording_<time>.mcap here)",
                          read_only=True) or time.strftime("recording_%Y%m%d_%H%M%S.mcap")
         compression = declare(self, "compression", "lz4", "chunk compression", choices=tuple(COMPRESSIONS),

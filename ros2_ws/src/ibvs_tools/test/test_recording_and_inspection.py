@@ -3,7 +3,7 @@ import subprocess
 import sys
 
 from ibvs_common.processes import ManagedProcess, find_executable
-from ibvs_common.testing import wait_for_nodes, wait_until
+from ibvs_testing import wait_for_nodes, wait_until
 
 NODES = ["/ibvs_controller", "/scara_driver", "/stereo_camera", "/feature_tracker", "/target_predictor",
          "/ibvs_recorder"]

@@ -1,6 +1,7 @@
 """Pinhole camera model (paper Eq. 3 and 6), REP-103 optical frame: z forward, x right, y down."""
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,3 +59,11 @@ class PinholeCamera:
         if np.any(depth <= 0.0):
             raise PointBehindCameraError("depth must be positive")
         return np.column_stack([normalized * depth[:, None], depth])
+
+
+def rectified_pair_id(left_projection: np.ndarray, right_projection: np.ndarray) -> str:
+    """Fingerprint of a rectified stereo pair (its two 3x4 ``P`` matrices, rounded to 1e-4): a set-point
+    records the pair it was taught with, and the controller refuses one taught with another."""
+    matrices = np.round(np.concatenate([np.asarray(left_projection, float).reshape(-1),
+                                        np.asarray(right_projection, float).reshape(-1)]), 4) + 0.0
+    return hashlib.sha256(matrices.tobytes()).hexdigest()[:12]

@@ -7,19 +7,35 @@ looks at the table.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from scara_description.transforms import homogeneous, rot_x, rot_z
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
+from scara_description.transforms import homogeneous, rot_x, rot_z
 
 JOINT_NAMES = ("shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint")
 
 
 class InvalidJointStateError(IbvsInputError):
     """A joint vector is malformed (wrong length, NaN/inf)."""
+
+
+def reorder_joint_state(names: Sequence[str], positions: Sequence[float], velocities: Sequence[float],
+                        wanted: Sequence[str] = JOINT_NAMES) -> tuple[np.ndarray, np.ndarray | None]:
+    """Positions (and velocities, None when not given for every joint) of a joint state in ``wanted`` order;
+    :class:`InvalidJointStateError` when a joint is missing or the arrays are shorter than the names."""
+    names = list(names)
+    missing = [name for name in wanted if name not in names]
+    if missing or len(positions) != len(names):
+        raise InvalidJointStateError(f"joint state without the joints {missing or list(wanted)} "
+                                     f"({len(names)} names, {len(positions)} positions)")
+    order = [names.index(name) for name in wanted]
+    q = np.array([positions[i] for i in order], dtype=float)
+    qdot = np.array([velocities[i] for i in order], dtype=float) if len(velocities) == len(names) else None
+    return q, qdot
 
 
 class UnreachablePoseError(IbvsInputError):
@@ -36,7 +52,7 @@ class JointLimits:
     velocity: np.ndarray
 
     @classmethod
-    def from_kinematics(cls, kinematics: "ScaraKinematics") -> "JointLimits":
+    def from_kinematics(cls, kinematics: ScaraKinematics) -> JointLimits:
         """The limits stored with a robot model."""
         return cls(kinematics.joint_names, kinematics.lower, kinematics.upper, kinematics.velocity_limits)
 

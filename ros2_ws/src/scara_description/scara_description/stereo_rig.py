@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import homogeneous, invert_transform, rot_y
-from ibvs_core.errors import IbvsInputError
 
 C920_640x480 = PinholeCamera(fx=622.0, fy=622.0, cx=320.0, cy=241.0, width=640, height=480)
 

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from scara_description.camera import PinholeCamera, PointBehindCameraError
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
+from scara_description.camera import PinholeCamera, PointBehindCameraError
 
 
 class InvalidDisparityError(IbvsInputError):

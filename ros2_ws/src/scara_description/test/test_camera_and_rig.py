@@ -5,8 +5,7 @@ import pytest
 from scara_description.camera import PinholeCamera, PointBehindCameraError
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform, so3_exp
-from scara_description.triangulation import (InvalidDisparityError, disparity_depth, triangulate,
-                                             triangulate_rectified)
+from scara_description.triangulation import InvalidDisparityError, disparity_depth, triangulate, triangulate_rectified
 
 CAMERA = PinholeCamera(fx=622.0, fy=610.0, cx=320.0, cy=241.0)
 

@@ -9,7 +9,18 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from scara_driver_sim.safety import CommandRejected, velocities_from_array, velocities_from_named
+from ibvs_common.parameters import declare
+from scara_description.kinematics import JointLimits, ScaraKinematics
+from scara_driver_sim.safety import CommandRejected, SafetyGate, velocities_from_array, velocities_from_named
+
+
+def declare_safety_gate(node, kinematics: ScaraKinematics) -> SafetyGate:
+    """The safety gate of a driver node, with its ``watchdog_timeout`` and ``max_command_age`` parameters."""
+    return SafetyGate(JointLimits.from_kinematics(kinematics),
+                      watchdog_timeout=declare(node, "watchdog_timeout", 0.1, "s without a valid command before "
+                                               "zero velocity", minimum=0.01, maximum=5.0),
+                      max_command_age=declare(node, "max_command_age", 0.5, "reject stamped commands older (or "
+                                              "further in the future) than this (s)", minimum=0.01, maximum=60.0))
 
 
 class DriverCommands:
@@ -19,11 +30,11 @@ class DriverCommands:
 
     def create_command_interfaces(self) -> None:
         """Subscriptions and services (call once from the node's constructor)."""
-        self._command_sub = self.create_subscription(JointState, "/scara/joint_velocity_cmd",
+        self._command_sub = self.create_subscription(JointState, "scara/joint_velocity_cmd",
                                                      self._on_joint_command, 10)
-        self.create_subscription(Float64MultiArray, "/scara/velocity_controller/commands", self._on_array_command, 10)
-        self.create_service(Trigger, "/scara/estop", self._on_estop)
-        self.create_service(Trigger, "/scara/release_estop", self._on_release)
+        self.create_subscription(Float64MultiArray, "scara/velocity_controller/commands", self._on_array_command, 10)
+        self.create_service(Trigger, "scara/estop", self._on_estop)
+        self.create_service(Trigger, "scara/release_estop", self._on_release)
 
     def _reject(self, exc: CommandRejected) -> None:
         self.gate.reject(str(exc))

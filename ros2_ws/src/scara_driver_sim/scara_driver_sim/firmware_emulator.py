@@ -19,8 +19,8 @@ import signal
 import sys
 import time
 import tty
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -33,10 +33,12 @@ from ibvs_common.image_conversion import to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.paths import package_share
-from scara_description.kinematics import JointLimits, ScaraKinematics
+from ibvs_common.stamps import seconds_to_stamp, stamp_to_seconds
+from ibvs_core.errors import IbvsInputError
+from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
 from scara_description.transforms import quaternion_from_matrix
-from scara_driver_sim.commands import DriverCommands
-from scara_driver_sim.safety import CommandRejected, SafetyGate
+from scara_driver_sim.commands import DriverCommands, declare_safety_gate
+from scara_driver_sim.safety import CommandRejected
 from scara_driver_sim.scenario import load_scenario
 from scara_driver_sim.world import SimWorld
 
@@ -44,17 +46,6 @@ FRAME_EPSILON = 1e-9
 REST_STEPS = 240
 LOCKSTEP_RESEND_S = 0.25
 REST_VELOCITY = 1e-4
-
-
-def to_time_msg(seconds: float) -> Time:
-    """builtin_interfaces/Time of a non-negative time in seconds (nanosecond rounding)."""
-    nanoseconds = int(round(seconds * 1e9))
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
-def to_seconds(stamp: Time) -> float:
-    """Seconds of a builtin_interfaces/Time."""
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStamped:
@@ -76,7 +67,7 @@ class ScaraDriverNode(DriverCommands, Node):
         backend = declare(self, "backend", "pybullet", "robot backend", choices=("pybullet", "serial"),
                           read_only=True)
         if backend != "pybullet":
-            raise ValueError(f"ScaraDriverNode is the pybullet backend, not {backend!r}")
+            raise IbvsInputError(f"ScaraDriverNode is the pybullet backend, not {backend!r}")
         scenario_file = declare(self, "scenario_file", "", "scenario YAML path, or the name of a shipped one "
                                 "(empty: static_aruco)", read_only=True)
         self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
@@ -87,26 +78,20 @@ class ScaraDriverNode(DriverCommands, Node):
                                maximum=2000.0, read_only=True)
         self.joint_state_period = 1.0 / declare(self, "joint_state_rate", 100.0, "joint state rate (Hz)",
                                                 minimum=1.0, maximum=1000.0)
-        watchdog = declare(self, "watchdog_timeout", 0.1, "s without a valid command before zero velocity",
-                           minimum=0.01, maximum=5.0)
-        max_command_age = declare(self, "max_command_age", 0.5,
-                                  "reject stamped commands older (or further in the future) than this (s)",
-                                  minimum=0.01, maximum=60.0)
         self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "wall s to wait for a frame's answer",
                                         minimum=0.05, maximum=60.0)
         self.publish_images = declare(self, "publish_images", True, "render and publish the stereo images")
         self.twin = declare(self, "follow_joint_states", False, "camera twin: follow /joint_states of the serial "
                             "backend, render its view, take no commands", read_only=True)
         if self.twin and self.time_mode != "realtime":
-            raise ValueError("follow_joint_states needs time_mode realtime (the robot sets the pace)")
+            raise IbvsInputError("follow_joint_states needs time_mode realtime (the robot sets the pace)")
         self._twin_q: np.ndarray | None = None
         shipped = package_share("scara_driver_sim") / "config" / "scenarios"
         path = shipped / "static_aruco.yaml" if not scenario_file else \
             shipped / f"{scenario_file}.yaml" if "/" not in scenario_file and not scenario_file.endswith(".yaml") \
             else Path(scenario_file)
         self.scenario = load_scenario(path)
-        self.gate = SafetyGate(JointLimits.from_kinematics(self.kinematics), watchdog_timeout=watchdog,
-                               max_command_age=max_command_age)
+        self.gate = declare_safety_gate(self, self.kinematics)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._requests: queue.Queue[tuple[Callable[[], object], queue.Queue]] = queue.Queue()
         self._answers: dict[float, np.ndarray] = {}
@@ -134,26 +119,25 @@ class ScaraDriverNode(DriverCommands, Node):
 
     def _create_interfaces(self) -> None:
         if self.twin:
-            self.create_subscription(JointState, "/joint_states", self._on_robot_joints, 10)
+            self.create_subscription(JointState, "joint_states", self._on_robot_joints, 10)
         else:
             self.create_command_interfaces()
-            self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
+            self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
             self._clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
-        self._image_pubs = [self.create_publisher(type_, f"/stereo/{side}/{name}", qos_profile_sensor_data)
+        self._image_pubs = [self.create_publisher(type_, f"stereo/{side}/{name}", qos_profile_sensor_data)
                             for side in ("left", "right")
                             for name, type_ in (("image_raw", Image), ("camera_info", CameraInfo))]
-        self._target_pub = self.create_publisher(PoseStamped, "/sim/target_pose", 10)
-        self._camera_pose_pubs = [self.create_publisher(PoseStamped, f"/sim/{side}_camera_pose", 10)
+        self._target_pub = self.create_publisher(PoseStamped, "sim/target_pose", 10)
+        self._camera_pose_pubs = [self.create_publisher(PoseStamped, f"sim/{side}_camera_pose", 10)
                                   for side in ("left", "right")]
         if not self.twin:
-            self.create_service(SetBool, "/scara/gripper", self._on_gripper)
-        self.create_service(Trigger, "/sim/reset", self._on_reset)
+            self.create_service(SetBool, "scara/gripper", self._on_gripper)
+        self.create_service(Trigger, "sim/reset", self._on_reset)
 
     def _on_robot_joints(self, msg: JointState) -> None:
         try:
-            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
-            self._twin_q = np.array([msg.position[i] for i in order])
-        except (ValueError, IndexError):
+            self._twin_q, _ = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+        except InvalidJointStateError:
             self.get_logger().warn("joint_states without the SCARA's joints", throttle_duration_sec=2.0)
 
     def _watchdog_now(self) -> float:
@@ -165,7 +149,7 @@ class ScaraDriverNode(DriverCommands, Node):
         In lockstep a JointState answers the frame whose stamp it carries (frame 0 has stamp 0); in realtime
         a zero stamp means "unstamped" and skips the age check. Array commands carry no stamp at all.
         """
-        stamp_s = None if stamp is None else to_seconds(stamp)
+        stamp_s = None if stamp is None else stamp_to_seconds(stamp)
         try:
             if self.time_mode == "lockstep" and stamp_s is not None:
                 self.gate.check_stamp_age(self.world.time - stamp_s)
@@ -271,7 +255,7 @@ class ScaraDriverNode(DriverCommands, Node):
             else:
                 q, _ = self.world.joint_state()
                 self.world.step(self.gate.output(q, self._watchdog_now(), dt))
-                self._clock_pub.publish(ClockMsg(clock=to_time_msg(self.world.time)))
+                self._clock_pub.publish(ClockMsg(clock=seconds_to_stamp(self.world.time)))
             if not self.twin and self.world.time >= next_joint_state - FRAME_EPSILON:
                 self._publish_joint_state()
                 next_joint_state += self.joint_state_period
@@ -310,7 +294,7 @@ class ScaraDriverNode(DriverCommands, Node):
             self.gate.submit(answer, self._watchdog_now())
 
     def _publish_frame(self, now: float) -> None:
-        stamp = self.get_clock().now().to_msg() if self.twin else to_time_msg(now)
+        stamp = self.get_clock().now().to_msg() if self.twin else seconds_to_stamp(now)
         self._frames += 1
         if not self.twin:
             self._clock_pub.publish(ClockMsg(clock=stamp))
@@ -345,7 +329,7 @@ class ScaraDriverNode(DriverCommands, Node):
     def _publish_joint_state(self) -> None:
         q, qd = self.world.joint_state()
         msg = JointState(name=list(self.kinematics.joint_names), position=q.tolist(), velocity=qd.tolist())
-        msg.header.stamp = to_time_msg(self.world.time)
+        msg.header.stamp = seconds_to_stamp(self.world.time)
         self._joint_pub.publish(msg)
 
     def _report(self) -> None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass, field
 
+from ibvs_core.errors import IbvsInputError
+
 SYNC = b"\xa5\x5a"
 PROTOCOL_VERSION = 1
 HEADER = struct.Struct("<2sBBHH")
@@ -59,7 +61,7 @@ class Frame:
 def encode(message_type: int, sequence: int, payload: bytes) -> bytes:
     """A complete frame."""
     if len(payload) > MAX_PAYLOAD:
-        raise ValueError(f"payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
+        raise MalformedPayload(f"payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
     body = HEADER.pack(SYNC, PROTOCOL_VERSION, message_type, sequence & 0xFFFF, len(payload))[2:] + payload
     return SYNC + body + CRC.pack(crc16(body))
 
@@ -75,8 +77,8 @@ def pack_error(code: int, text: str) -> bytes:
     return struct.pack("<HB", code, len(data)) + data
 
 
-class MalformedPayload(ValueError):
-    """A checked frame whose payload does not fit its type."""
+class MalformedPayload(IbvsInputError):
+    """A checked frame whose payload does not fit its type, or a payload too long for a frame."""
 
 
 def unpack(frame: Frame) -> tuple:

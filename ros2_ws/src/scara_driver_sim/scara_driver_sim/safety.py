@@ -8,13 +8,13 @@ clipped so that no joint can cross a position limit within the period (a joint a
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
-from scara_description.kinematics import JointLimits
 from ibvs_core.errors import IbvsInputError
+from scara_description.kinematics import JointLimits
 
 
 class CommandRejected(IbvsInputError):

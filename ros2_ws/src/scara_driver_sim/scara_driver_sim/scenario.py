@@ -24,9 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from ibvs_core.files import read_yaml_mapping
-
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.files import read_yaml_mapping
 
 PATH_TYPES = ("static", "linear", "circular", "figure_eight", "conveyor", "random_walk")
 PART_TYPES = ("aruco", "round_part")

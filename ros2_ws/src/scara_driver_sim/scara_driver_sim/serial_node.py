@@ -19,10 +19,11 @@ from std_srvs.srv import SetBool
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.parameters import declare
-from scara_description.kinematics import JointLimits, ScaraKinematics
+from ibvs_common.stamps import stamp_to_seconds
+from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim import protocol as p
-from scara_driver_sim.commands import DriverCommands
-from scara_driver_sim.safety import CommandRejected, SafetyGate
+from scara_driver_sim.commands import DriverCommands, declare_safety_gate
+from scara_driver_sim.safety import CommandRejected
 from scara_driver_sim.serial_bridge import READY, SerialBridge
 
 
@@ -42,15 +43,10 @@ class SerialDriverNode(DriverCommands, Node):
                                      minimum=0.05, maximum=5.0, read_only=True))
         self.period = 1.0 / declare(self, "control_rate", 100.0, "command and joint state rate (Hz)", minimum=10.0,
                                     maximum=1000.0, read_only=True)
-        self.gate = SafetyGate(JointLimits.from_kinematics(self.kinematics),
-                               watchdog_timeout=declare(self, "watchdog_timeout", 0.1, "s without a valid command "
-                                                        "before zero velocity", minimum=0.01, maximum=5.0),
-                               max_command_age=declare(self, "max_command_age", 0.5, "reject stamped commands "
-                                                       "older (or further in the future) than this (s)",
-                                                       minimum=0.01, maximum=60.0))
+        self.gate = declare_safety_gate(self, self.kinematics)
         self.create_command_interfaces()
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", 10)
-        self.create_service(SetBool, "/scara/gripper", self._on_gripper)
+        self._joint_pub = self.create_publisher(JointState, "joint_states", 10)
+        self.create_service(SetBool, "scara/gripper", self._on_gripper)
         self._diagnostics = DiagnosticsPublisher(self, "driver", hardware_id=f"serial:{self.bridge.port}")
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(self.period, self._control, clock=steady)
@@ -58,7 +54,7 @@ class SerialDriverNode(DriverCommands, Node):
         self.get_logger().info(f"serial backend on {self.bridge.port} at {self.bridge.baud} baud")
 
     def _accept(self, velocities: np.ndarray, stamp) -> None:
-        stamp_s = None if stamp is None else stamp.sec + stamp.nanosec * 1e-9
+        stamp_s = None if stamp is None else stamp_to_seconds(stamp)
         age = None if not stamp_s else self.get_clock().now().nanoseconds * 1e-9 - stamp_s
         try:
             self.gate.submit(velocities, time.monotonic(), stamp_age=age)

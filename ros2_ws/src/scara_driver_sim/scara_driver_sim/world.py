@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
@@ -101,7 +102,7 @@ class SimWorld:
         self.kinematics = kinematics or ScaraKinematics()
         self.renderer = ("egl" if egl_available() else "tiny") if renderer == "auto" else renderer
         if self.renderer not in ("tiny", "egl"):
-            raise ValueError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
+            raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
         spec = scenario.camera
         self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
         self.rig = StereoRig(camera=self.camera, baseline=spec.baseline, verge_angle=spec.verge_angle)

@@ -12,7 +12,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 from scara_description.kinematics import ScaraKinematics
 
 KIN = ScaraKinematics()

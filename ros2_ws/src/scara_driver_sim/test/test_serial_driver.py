@@ -7,7 +7,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from ibvs_common.processes import ManagedProcess
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 
 JOINTS = ["shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint"]
 

@@ -10,14 +10,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import cv2
 import yaml
 
 from ibvs_core.files import write_atomically
-from stereo_camera.calibration_io import CalibrationError, calibration_id, save_camera_info_yaml, save_extrinsics_yaml
+from stereo_camera.calibration_io import CalibrationError, save_camera_info_yaml, save_extrinsics_yaml
+from stereo_camera.rectification import StereoRectifier
 from stereo_camera.sources import FileStereoSource, SourceError, UsbSettings, UsbStereoSource
 from stereo_camera.stereo_calibration import Board, calibrate_stereo
 
@@ -82,7 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"stereo_calibrate: {exc}", file=sys.stderr)
         return 1
     report = result.report() | {
-        "pairs_given": len(pairs), "calibration_id": calibration_id(result.left, result.right, result.extrinsics),
+        "pairs_given": len(pairs), "rectified_pair_id": StereoRectifier(result.left, result.right, result.extrinsics).pair_id,
         "board": {"kind": board.kind, "cols": board.cols, "rows": board.rows, "square_m": board.square},
         "seconds": time.perf_counter() - started}
     save_camera_info_yaml(result.left, args.out / "left.yaml")

@@ -9,15 +9,14 @@ Files are written atomically (temporary file, then rename): a crash never leaves
 """
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from ibvs_core.files import read_yaml_mapping, write_atomically
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.files import read_yaml_mapping, write_atomically
 
 
 class CalibrationError(IbvsInputError):
@@ -126,11 +125,3 @@ def save_extrinsics_yaml(extrinsics: StereoExtrinsics, width: int, height: int, 
             "baseline": extrinsics.baseline}
     write_atomically(path, yaml.safe_dump(data, sort_keys=False))
 
-
-def calibration_id(left: CameraCalibration, right: CameraCalibration, extrinsics: StereoExtrinsics) -> str:
-    """A short fingerprint of a stereo calibration (set-points record the calibration they belong to)."""
-    digest = hashlib.sha256()
-    for array in (left.camera_matrix, left.distortion, right.camera_matrix, right.distortion,
-                  extrinsics.rotation, extrinsics.translation):
-        digest.update(np.round(np.asarray(array, dtype=float), 9).tobytes())
-    return digest.hexdigest()[:12]

@@ -8,7 +8,7 @@ rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -22,8 +22,13 @@ from ibvs_common.image_conversion import ImageConversionError, from_image_msg, t
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.synchronizer import ExactTimeSynchronizer
-from stereo_camera.calibration_io import (CalibrationError, CameraCalibration, StereoExtrinsics, calibration_id,
-                                          load_camera_info_yaml, load_extrinsics_yaml)
+from stereo_camera.calibration_io import (
+    CalibrationError,
+    CameraCalibration,
+    StereoExtrinsics,
+    load_camera_info_yaml,
+    load_extrinsics_yaml,
+)
 from stereo_camera.rectification import StereoRectifier
 from stereo_camera.sources import FileStereoSource, SourceError, UsbSettings, UsbStereoSource
 
@@ -72,7 +77,7 @@ class StereoCameraNode(Node):
                              read_only=True))
         self.rectifier: StereoRectifier | None = None
         self.rectified: tuple[CameraCalibration, CameraCalibration] | None = None
-        self.calibration_id = ""
+        self.pair_id = ""
         if all(files):
             self._set_calibration(load_camera_info_yaml(files[0]), load_camera_info_yaml(files[1]),
                                   load_extrinsics_yaml(files[2]))
@@ -80,9 +85,9 @@ class StereoCameraNode(Node):
             raise CalibrationError("left_calibration, right_calibration and extrinsics must all be given "
                                    "(only source 'topics' may take the calibration from camera_info)")
         self.counters = {"pairs": 0, "rejected": 0, "last_error": "", "camera_errors": 0}
-        self._rect_pubs = {side: self.create_publisher(Image, f"/stereo/{side}/image_rect", qos_profile_sensor_data)
+        self._rect_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_rect", qos_profile_sensor_data)
                            for side in SIDES}
-        self._info_pubs = {side: self.create_publisher(CameraInfo, f"/stereo/{side}/camera_info_rect",
+        self._info_pubs = {side: self.create_publisher(CameraInfo, f"stereo/{side}/camera_info_rect",
                                                        qos_profile_sensor_data) for side in SIDES}
         self._diagnostics = DiagnosticsPublisher(self, "rectification")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -91,21 +96,21 @@ class StereoCameraNode(Node):
         if self.source == "topics":
             self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
             for side in SIDES:
-                self.create_subscription(Image, f"/stereo/{side}/image_raw",
+                self.create_subscription(Image, f"stereo/{side}/image_raw",
                                          lambda msg, s=side: self._sync.add(s, msg), qos_profile_sensor_data)
-                self.create_subscription(CameraInfo, f"/stereo/{side}/camera_info",
+                self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
                                          lambda msg, s=side: self._camera_infos.__setitem__(s, msg),
                                          qos_profile_sensor_data)
         else:
-            self._raw_pubs = {side: self.create_publisher(Image, f"/stereo/{side}/image_raw", qos_profile_sensor_data)
+            self._raw_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_raw", qos_profile_sensor_data)
                               for side in SIDES}
             self.create_timer(1.0 / self.rate, self._capture_pair, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _set_calibration(self, left: CameraCalibration, right: CameraCalibration, extrinsics: StereoExtrinsics) -> None:
         self.rectifier = StereoRectifier(left, right, extrinsics, alpha=self.alpha)
         self.rectified = self.rectifier.rectified_calibrations()
-        self.calibration_id = calibration_id(left, right, extrinsics)
-        self.get_logger().info(f"calibration {self.calibration_id}: rectified fx {self.rectifier.fx:.1f} px, "
+        self.pair_id = self.rectifier.pair_id
+        self.get_logger().info(f"rectified pair {self.pair_id}: rectified fx {self.rectifier.fx:.1f} px, "
                                f"baseline {self.rectifier.baseline:.4f} m")
 
     def _calibration_from_topics(self) -> None:
@@ -175,7 +180,7 @@ class StereoCameraNode(Node):
         c = self.counters
         level = "ok" if c["pairs"] and not c["camera_errors"] else "warn" if c["pairs"] else "error"
         message = "rectifying" if c["pairs"] else c["last_error"] or "waiting for images"
-        self._diagnostics.publish(level, message, {"source": self.source, "calibration_id": self.calibration_id,
+        self._diagnostics.publish(level, message, {"source": self.source, "rectified_pair_id": self.pair_id,
                                                    **c})
 
     def on_shutdown(self) -> None:

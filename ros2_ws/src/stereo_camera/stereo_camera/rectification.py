@@ -9,6 +9,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from scara_description.camera import rectified_pair_id
 from stereo_camera.calibration_io import CalibrationError, CameraCalibration, StereoExtrinsics
 
 
@@ -35,6 +36,11 @@ class StereoRectifier:
     def baseline(self) -> float:
         """Baseline of the rectified pair (m), from ``Tx = -fx * b``."""
         return float(-self.right_projection[0, 3] / self.right_projection[0, 0])
+
+    @property
+    def pair_id(self) -> str:
+        """Fingerprint of the rectified pair (:func:`scara_description.camera.rectified_pair_id`)."""
+        return rectified_pair_id(self.left_projection, self.right_projection)
 
     @property
     def fx(self) -> float:

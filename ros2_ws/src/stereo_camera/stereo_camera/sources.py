@@ -107,7 +107,7 @@ class FileStereoSource:
             raise SourceError(f"{path}: not a folder of image pairs (for videos use from_videos)")
 
     @classmethod
-    def from_videos(cls, left: str | Path, right: str | Path, loop: bool = True) -> "FileStereoSource":
+    def from_videos(cls, left: str | Path, right: str | Path, loop: bool = True) -> FileStereoSource:
         """Two video files played in step."""
         source = cls.__new__(cls)
         source._loop, source._index, source._pairs = loop, 0, []

@@ -8,9 +8,15 @@ import pytest
 import yaml
 
 from stereo_camera.calibrate import main as calibrate_main
-from stereo_camera.calibration_io import (CalibrationError, CameraCalibration, StereoExtrinsics,
-                                          load_camera_info_yaml, load_extrinsics_yaml, save_camera_info_yaml,
-                                          save_extrinsics_yaml)
+from stereo_camera.calibration_io import (
+    CalibrationError,
+    CameraCalibration,
+    StereoExtrinsics,
+    load_camera_info_yaml,
+    load_extrinsics_yaml,
+    save_camera_info_yaml,
+    save_extrinsics_yaml,
+)
 from stereo_camera.rectification import StereoRectifier
 from stereo_camera.stereo_calibration import Board, calibrate_stereo
 
@@ -19,7 +25,8 @@ K = np.array([[622.0, 0.0, 320.0], [0.0, 618.0, 241.0], [0.0, 0.0, 1.0]])
 C920_DISTORTION = np.array([0.12, -0.26, 0.0, 0.0, 0.10])
 
 
-def camera(distortion=np.zeros(5)):
+def camera(distortion=(0.0, 0.0, 0.0, 0.0, 0.0)):
+    distortion = np.array(distortion)
     return CameraCalibration("cam", 640, 480, K, "plumb_bob", distortion, np.eye(3), np.hstack([K, np.zeros((3, 1))]))
 
 
@@ -43,7 +50,7 @@ def test_calibrate_command_writes_loadable_files(tmp_path):
     extrinsics = load_extrinsics_yaml(tmp_path / "extrinsics.yaml")
     assert extrinsics.baseline == pytest.approx(3.34 * 0.025, rel=0.03)
     report = yaml.safe_load((tmp_path / "calibration_report.yaml").read_text())
-    assert report["pairs_used"] == 13 and len(report["calibration_id"]) == 12
+    assert report["pairs_used"] == 13 and len(report["rectified_pair_id"]) == 12
     assert StereoRectifier(left, right, extrinsics).baseline == pytest.approx(extrinsics.baseline, rel=1e-6)
     assert not list(tmp_path.glob(".*.tmp"))
 

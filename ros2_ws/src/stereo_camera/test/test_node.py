@@ -6,7 +6,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from ibvs_common.image_conversion import from_image_msg
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 from stereo_camera.calibrate import main as calibrate_main
 
 SAMPLES = Path(__file__).with_name("data") / "opencv_stereo_pairs"

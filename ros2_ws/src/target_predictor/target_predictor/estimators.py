@@ -9,7 +9,8 @@ in the image (the image motion is target motion plus the motion the camera's twi
 Common behaviour: predictions through gaps follow the stamps; a measurement whose innovation fails the
 gate is rejected (an outlier) and counted; ``max_rejections`` rejections in a row are a manoeuvre the
 model cannot follow (a reversal, a part put down elsewhere), and the track restarts from the latest
-measurement; after ``loss_timeout`` seconds without an accepted measurement the estimator resets. filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
+measurement; after ``loss_timeout`` seconds without an accepted measurement the estimator resets.
+filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -21,13 +21,18 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_prediction_cloud
-from ibvs_core.features import TargetPrediction
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stereo_info import (declare_rig, flange_to_rectified_left, rectified_pair,
-                                     subscribe_rectified_camera_info)
-from scara_description.kinematics import ScaraKinematics
+from ibvs_common.stamps import stamp_to_seconds
+from ibvs_common.stereo_info import (
+    declare_rig,
+    flange_to_rectified_left,
+    rectified_pair,
+    subscribe_rectified_camera_info,
+)
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import TargetPrediction
+from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
 from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
 from target_predictor.table_tracker import JointHistory, TableTracker
 
@@ -35,11 +40,6 @@ LATENCY_SMOOTHING = 0.05
 MAX_LATENCY_S = 1.0
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
                         "forgetting", "max_rejections")
-
-
-def stamp_seconds(stamp) -> float:
-    """A builtin_interfaces/Time in seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
 
 
 class TargetPredictorNode(Node):
@@ -76,10 +76,10 @@ class TargetPredictorNode(Node):
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
         self._compute_times: list[float] = []
-        self.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
-        self.create_subscription(JointState, "/joint_states", self._on_joints, 50)
+        self.create_subscription(PointCloud2, "features/stereo", self._on_features, 10)
+        self.create_subscription(JointState, "joint_states", self._on_joints, 50)
         self.infos = subscribe_rectified_camera_info(self)
-        self._prediction_pub = self.create_publisher(PointCloud2, "/target/prediction", 10)
+        self._prediction_pub = self.create_publisher(PointCloud2, "target/prediction", 10)
         self._diagnostics = DiagnosticsPublisher(self, "prediction")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -102,11 +102,11 @@ class TargetPredictorNode(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         try:
-            order = [list(msg.name).index(n) for n in self.kinematics.joint_names]
-            velocity = [msg.velocity[i] for i in order] if len(msg.velocity) == len(msg.name) else [0.0] * 4
-            self.history.add(stamp_seconds(msg.header.stamp), [msg.position[i] for i in order], velocity)
-        except (ValueError, IndexError):
+            q, qdot = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+        except InvalidJointStateError:
             self.counters["bad_joint_states"] += 1
+            return
+        self.history.add(stamp_to_seconds(msg.header.stamp), q, np.zeros(len(q)) if qdot is None else qdot)
 
     def _camera_pose(self, q: np.ndarray) -> np.ndarray:
         return self.kinematics.forward(q) @ flange_to_rectified_left(self.rig, self.infos["left"])
@@ -119,7 +119,7 @@ class TargetPredictorNode(Node):
             self.counters["bad_feature_cloud"] += 1
             self.get_logger().warn(f"feature cloud dropped: {exc}", throttle_duration_sec=2.0)
             return
-        t = stamp_seconds(msg.header.stamp)
+        t = stamp_to_seconds(msg.header.stamp)
         count = len(features.ids)
         if self.tracker is None or self.tracker.count != count:
             self.tracker = TableTracker(self.estimator, count, self.settings)

@@ -8,7 +8,7 @@ from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
 
 from ibvs_common.feature_cloud import from_prediction_cloud, to_cloud
 from ibvs_core.features import StereoFeatures
-from ibvs_common.testing import node_process, wait_until
+from ibvs_testing import node_process, wait_until
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Iterator, Mapping, Sequence
 
 import rclpy
 from rclpy.context import Context
@@ -18,6 +18,7 @@ from rclpy.node import Node
 from ibvs_common.graph import wait_for_nodes, wait_until
 from ibvs_common.processes import ManagedProcess, find_executable
 from ibvs_common.ros_env import ros_environment
+
 
 def configure_test_environment(log_dir: Path) -> dict[str, str]:
     """Force the product's ROS environment (fresh domain id, logs in ``log_dir``) on this process."""

@@ -1,0 +1,153 @@
+"""The pick-and-place state machine, driven frame by frame through ``Task.step`` without ROS."""
+import numpy as np
+import pytest
+
+from ibvs_controller.control_law import JointCommand
+from ibvs_controller.servo import ServoStep
+from ibvs_controller.setpoint import SetPoint, SetPointError
+from ibvs_controller.task import SetSuction, SwitchMarker, Task, TaskInputs, TaskSettings, TaskState
+from scara_description.kinematics import ScaraKinematics
+
+KIN = ScaraKinematics()
+PLACE_JOINTS = (0.5, 0.5, 0.02, 0.0)
+SETPOINT = SetPoint(np.zeros((4, 2)), np.zeros((4, 2)), np.ones((4, 3)), "aruco")
+PLACE_SETPOINT = SetPoint(np.ones((4, 2)), np.ones((4, 2)), np.ones((4, 3)), "aruco")
+PERIOD = 1.0 / 30.0
+
+
+class World:
+    """A robot that integrates the commanded joint velocity, and a servo whose error the test sets."""
+
+    def __init__(self, task: Task) -> None:
+        self.task, self.q, self.now = task, np.array([0.3, 1.2, 0.02, 0.3]), 10.0
+        self.error_px, self.usable, self.servoed_on = 20.0, True, []
+
+    def servo(self, setpoint: SetPoint) -> ServoStep:
+        self.servoed_on.append(setpoint)
+        command = JointCommand(np.full(4, 0.01), self.error_px, 1.0, 1.0, ())
+        return ServoStep(command=command, error=np.zeros(16), max_point_error_px=self.error_px,
+                         mean_point_error_px=self.error_px, gain=1.0)
+
+    def frame(self):
+        inputs = TaskInputs(now=self.now, q=self.q.copy(), features_usable=self.usable, ready=True,
+                            velocity_limits=KIN.velocity_limits)
+        step = self.task.step(inputs, self.servo)
+        self.q = self.q + step.command * PERIOD
+        self.now += PERIOD
+        return step
+
+    def until(self, condition, frames=2000):
+        for _ in range(frames):
+            step = self.frame()
+            if condition(step):
+                return step
+        raise AssertionError(f"not reached; task at {self.task.status}, history {self.task.history}")
+
+
+def make_task(**settings) -> Task:
+    defaults = dict(converge_px=1.0, converge_hold_s=0.2, auto_grasp=True, grasp_offset=(0.0, 0.06, 0.05),
+                    place_joints=PLACE_JOINTS)
+    return Task(TaskSettings(**(defaults | settings)), kinematics=KIN, pick_setpoint=SETPOINT,
+                place_setpoint=PLACE_SETPOINT)
+
+
+def test_enable_needs_a_pick_setpoint_and_idle_gives_zero():
+    task = Task(TaskSettings(), kinematics=KIN)
+    assert task.enable(True) == (False, "no set-point: teach one or give setpoint_file")
+    assert task.state == TaskState.IDLE
+    world = World(task)
+    assert not world.frame().command.any()
+    task.pick_setpoint = SETPOINT
+    assert task.enable(True) == (True, "SERVOING")
+
+
+def test_the_whole_task_runs_in_order_with_its_service_requests():
+    task = make_task()
+    world = World(task)
+    task.enable(True)
+    step = world.frame()
+    assert step.servo is not None and step.servo_active and step.command.any()
+    assert world.servoed_on[-1] is SETPOINT
+    world.error_px = 0.5
+    world.until(lambda s: task.state == TaskState.CONVERGED)
+    world.until(lambda s: task.state == TaskState.GRASP)
+    start = world.q.copy()
+    grip = world.until(lambda s: s.request is not None)
+    assert grip.request == SetSuction(True) and not grip.command.any()
+    moved = np.linalg.inv(KIN.forward(start)) @ KIN.forward(world.q)
+    np.testing.assert_allclose(moved[:3, 3], [0.0, 0.06, 0.05], atol=3e-3)
+    assert world.frame().request == SetSuction(True), "the request stays out until it is answered"
+    task.answer(SetSuction(True), True, world.now, world.q)
+    assert task.status == "GRASP:lift"
+    switch = world.until(lambda s: s.request is not None)
+    assert switch.request == SwitchMarker(1) and task.status == "PLACE:switch"
+    np.testing.assert_allclose(world.q, PLACE_JOINTS, atol=3e-3)
+    task.answer(SwitchMarker(1), True, world.now, world.q)
+    assert task.status == "PLACE:servo"
+    settling = world.frame()
+    assert not settling.command.any() and settling.servo is None, "no servo while the tracker settles"
+    world.error_px = 20.0
+    world.until(lambda s: s.servo is not None)
+    assert world.servoed_on[-1] is PLACE_SETPOINT
+    world.error_px = 0.5
+    release = world.until(lambda s: s.request is not None)
+    assert release.request == SetSuction(False) and task.status == "PLACE:release"
+    task.answer(SetSuction(False), True, world.now, world.q)
+    world.until(lambda s: task.state == TaskState.IDLE)
+    assert task.status == "IDLE:done"
+    back = world.frame()
+    assert back.request == SwitchMarker(0), "the tracker is switched back to the part's marker"
+    task.answer(SwitchMarker(0), True, world.now, world.q)
+    assert world.frame().request is None
+    assert task.history == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:lift", "PLACE:move",
+                            "PLACE:switch", "PLACE:servo", "PLACE:descend", "PLACE:release", "PLACE:lift", "IDLE:done"]
+
+
+def test_a_lost_target_stops_the_robot_and_servoing_resumes_when_it_returns():
+    task = make_task(auto_grasp=False)
+    world = World(task)
+    task.enable(True)
+    world.usable = False
+    first, second = world.frame(), world.frame()
+    assert task.state == TaskState.LOST and first.lost and not second.lost, "one loss is counted once"
+    assert not first.command.any() and not first.servo_active
+    world.usable = True
+    assert world.frame().command.any() and task.state == TaskState.SERVOING
+
+
+def test_convergence_needs_the_error_held_below_the_bound():
+    task = make_task(auto_grasp=False)
+    task.enable(True)
+    assert not task.on_servo_error(0.5, 10.0)
+    assert not task.on_servo_error(1.2, 10.1)
+    assert not task.on_servo_error(0.5, 10.2)
+    assert task.on_servo_error(0.5, 10.45)
+
+
+def test_a_refused_marker_switch_a_failed_grip_and_a_missing_place_setpoint_are_faults():
+    task = make_task()
+    task.state, task.phase = TaskState.PLACE, "switch"
+    task.answer(SwitchMarker(1), False, 0.0, np.zeros(4))
+    assert task.status == "FAULT:the tracker refused marker 1"
+    task = make_task()
+    task.begin_grasp(np.array([0.3, 1.2, 0.02, 0.0]))
+    task.advance(task.target)
+    task.answer(SetSuction(True), False, 0.0, task.target)
+    assert task.status == "FAULT:nothing gripped"
+    task = make_task()
+    task.place_setpoint = None
+    task.begin_place_servo()
+    with pytest.raises(SetPointError, match="placing"):
+        World(task).frame()
+    task.on_bad_input()
+    assert task.status == "FAULT:bad input"
+
+
+def test_an_unreachable_grasp_is_a_fault_and_disable_stops_everything():
+    task = make_task(grasp_offset=(0.0, 5.0, 0.05))
+    task.enable(True)
+    task.state = TaskState.CONVERGED
+    World(task).frame()
+    assert task.state == TaskState.FAULT and task.phase.startswith("grasp unreachable")
+    task.enable(False)
+    assert task.status == "IDLE" and task.target is None
