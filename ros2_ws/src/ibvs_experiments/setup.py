@@ -25,7 +25,8 @@ setup(
             'ibvs_pick_place = ibvs_experiments.pick_and_place:main',
             'ibvs_table1 = ibvs_experiments.table1:main',
             'ibvs_safety_trials = ibvs_experiments.safety_trials:main',
-            'ibvs_fault_suite = ibvs_experiments.fault_suite:main'
+            'ibvs_fault_suite = ibvs_experiments.fault_suite:main',
+            'ibvs_summary = ibvs_experiments.summary:main'
         ],
     },
 )

@@ -323,6 +323,11 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
                "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
+    steps = np.array(monitor.steps).reshape(-1, 4)
+    report["series"] = {"t": (steps[:, 0] - enabled_at).round(4).tolist(),
+                        "max_point_error_px": steps[:, 1].round(3).tolist(),
+                        "mean_point_error_px": steps[:, 2].round(3).tolist(),
+                        "states": [[round(t - enabled_at, 4), s] for t, s in monitor.status]}
     report["joint_limit_violations"] = monitor.joint_limit_violations()
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)

@@ -34,7 +34,7 @@ def to_readable(msg: Any) -> Any:
     """A message as nested dicts, lists and plain Python scalars (YAML-safe), long arrays shortened; a
     ``byte`` field (e.g. DiagnosticStatus ``level``) is its number."""
     if hasattr(msg, "get_fields_and_field_types"):
-        return {name: (getattr(msg, name)[0] if kind == "byte" and len(getattr(msg, name)) == 1
+        return {name: (getattr(msg, name)[0] if kind in ("byte", "octet") and len(getattr(msg, name)) == 1
                        else to_readable(getattr(msg, name)))
                 for name, kind in msg.get_fields_and_field_types().items()}
     if isinstance(msg, (bytes, bytearray)) or (isinstance(msg, np.ndarray) and msg.dtype == np.uint8):

@@ -28,7 +28,7 @@ def _pairs_from_folder(folder: Path) -> list:
     pairs = []
     while True:
         try:
-            pairs.append(source.read())
+            pairs.append(source.read()[:2])
         except SourceError:
             return pairs
 

@@ -8,10 +8,12 @@ rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
@@ -74,7 +76,10 @@ class StereoCameraNode(Node):
             height=declare(self, "usb_height", 480, "capture height", minimum=120, maximum=4096, read_only=True),
             fps=self.rate,
             exposure=declare(self, "usb_exposure", -1.0, "manual exposure (-1 = auto)", minimum=-1.0, maximum=10000.0,
-                             read_only=True))
+                             read_only=True),
+            capture_latency=declare(self, "usb_capture_latency", 0.0, "measured exposure-to-grab delay subtracted "
+                                    "from the grab time when the driver gives no timestamp (s)", minimum=0.0,
+                                    maximum=1.0, read_only=True))
         self.rectifier: StereoRectifier | None = None
         self.rectified: tuple[CameraCalibration, CameraCalibration] | None = None
         self.pair_id = ""
@@ -158,7 +163,7 @@ class StereoCameraNode(Node):
         try:
             if self._capture is None:
                 self._open()
-            left, right = self._capture.read()[:2]
+            left, right, captured = self._capture.read()
         except SourceError as exc:
             self.counters["camera_errors"] += 1
             self._fail(f"{self.source} source: {exc}; retrying")
@@ -167,7 +172,8 @@ class StereoCameraNode(Node):
             self._capture = None
             return
         encoding = "bgr8" if left.ndim == 3 else "mono8"
-        header = Header(stamp=self.get_clock().now().to_msg(), frame_id="left_camera_optical_frame")
+        age = Duration(seconds=max(time.time() - captured, 0.0))
+        header = Header(stamp=(self.get_clock().now() - age).to_msg(), frame_id="left_camera_optical_frame")
         for side, image in zip(SIDES, (left, right)):
             self._raw_pubs[side].publish(to_image_msg(image, encoding, Header(
                 stamp=header.stamp, frame_id=f"{side}_camera_optical_frame")))

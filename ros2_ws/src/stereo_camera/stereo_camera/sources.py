@@ -27,10 +27,25 @@ class UsbSettings:
     fps: float = 30.0
     exposure: float = -1.0
     max_pair_skew: float = 0.010
+    capture_latency: float = 0.0
 
 
 def _device(spec: str) -> int | str:
     return int(spec) if spec.isdigit() else spec
+
+
+def capture_time(driver_msec: float, monotonic_now: float, wall_now: float, capture_latency: float) -> float:
+    """The wall-clock capture time of a frame just grabbed.
+
+    V4L2 stamps each buffer on ``CLOCK_MONOTONIC`` when the driver fills it; OpenCV reports that as
+    ``CAP_PROP_POS_MSEC``. Where it is given (> 0, and not after the grab) it is moved to the wall clock by
+    the current wall - monotonic offset. Otherwise the time right after the grab, less the measured
+    ``capture_latency`` (exposure end to grab return, s), stands in.
+    """
+    driver_s = driver_msec * 1e-3
+    if 0.0 < driver_s <= monotonic_now:
+        return wall_now - (monotonic_now - driver_s)
+    return wall_now - capture_latency
 
 
 class UsbStereoSource:
@@ -59,12 +74,14 @@ class UsbStereoSource:
             self._captures.append(capture)
 
     def read(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """The next pair (BGR images) and its capture time (``time.time()``, seconds)."""
+        """The next pair (BGR images) and its capture time (``time.time()`` seconds, one for both images: the
+        mean of the two cameras' :func:`capture_time`)."""
         stamps = []
         for capture in self._captures:
             if not capture.grab():
                 raise SourceError("camera stopped delivering frames (unplugged?)")
-            stamps.append(time.time())
+            stamps.append(capture_time(capture.get(cv2.CAP_PROP_POS_MSEC), time.monotonic(), time.time(),
+                                       self.settings.capture_latency))
         if stamps[-1] - stamps[0] > self.settings.max_pair_skew:
             raise SourceError(f"left/right grab times differ by {1e3 * (stamps[-1] - stamps[0]):.1f} ms")
         frames = []
@@ -117,8 +134,9 @@ class FileStereoSource:
                 raise SourceError(f"video {name} does not open")
         return source
 
-    def read(self) -> tuple[np.ndarray, np.ndarray]:
-        """The next pair (BGR or greyscale as stored); raises :class:`SourceError` at the end without loop."""
+    def read(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """The next pair (BGR or greyscale as stored) and its capture time (``time.time()`` when it was read);
+        raises :class:`SourceError` at the end without loop."""
         if self._videos:
             frames = [video.read() for video in self._videos]
             if not all(ok for ok, _ in frames):
@@ -127,7 +145,7 @@ class FileStereoSource:
                 for video in self._videos:
                     video.set(cv2.CAP_PROP_POS_FRAMES, 0)
                 frames = [video.read() for video in self._videos]
-            return frames[0][1], frames[1][1]
+            return frames[0][1], frames[1][1], time.time()
         if self._index >= len(self._pairs):
             if not self._loop:
                 raise SourceError("end of image pairs")
@@ -137,7 +155,7 @@ class FileStereoSource:
         left, right = cv2.imread(str(left_path), cv2.IMREAD_UNCHANGED), cv2.imread(str(right_path), cv2.IMREAD_UNCHANGED)
         if left is None or right is None:
             raise SourceError(f"cannot read {left_path} / {right_path}")
-        return left, right
+        return left, right, time.time()
 
     def close(self) -> None:
         """Release video files."""

@@ -1,4 +1,5 @@
 """stereo_camera as a ROS process: files source with a real calibration, bad calibration, missing camera."""
+import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -6,6 +7,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
 from ibvs_common.image_conversion import from_image_msg
+from ibvs_common.stamps import stamp_to_seconds
 from ibvs_testing import node_process, wait_until
 from stereo_camera.calibrate import main as calibrate_main
 
@@ -15,8 +17,11 @@ SAMPLES = Path(__file__).with_name("data") / "opencv_stereo_pairs"
 def test_files_source_publishes_rectified_pairs_with_one_stamp(ros_env, probe, tmp_path):
     assert calibrate_main(["--images", str(SAMPLES), "--square", "0.025", "--out", str(tmp_path)]) == 0
     received = {"left": [], "right": [], "info_right": []}
+    arrivals = []
     for side in ("left", "right"):
-        probe.create_subscription(Image, f"/stereo/{side}/image_rect", received[side].append, qos_profile_sensor_data)
+        probe.create_subscription(Image, f"/stereo/{side}/image_rect",
+                                  lambda m, s=side: (received[s].append(m), arrivals.append((m, time.time()))),
+                                  qos_profile_sensor_data)
     probe.create_subscription(CameraInfo, "/stereo/right/camera_info_rect", received["info_right"].append,
                               qos_profile_sensor_data)
     params = ["-p", "source:=files", "-p", f"files_path:={SAMPLES}", "-p", "rate:=10.0",
@@ -28,6 +33,7 @@ def test_files_source_publishes_rectified_pairs_with_one_stamp(ros_env, probe, t
     left_stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in received["left"]}
     right_stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in received["right"]}
     assert len(left_stamps & right_stamps) >= 2
+    assert all(stamp_to_seconds(m.header.stamp) <= arrived for m, arrived in arrivals), "stamped before publishing"
     image = from_image_msg(received["left"][-1])
     assert image.shape == (480, 640) and received["left"][-1].encoding == "mono8"
     info = received["info_right"][-1]

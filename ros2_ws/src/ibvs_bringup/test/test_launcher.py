@@ -1,0 +1,64 @@
+"""The launcher: a node that exits during start-up ends the launch at once, and namespaced cells do not mix."""
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ibvs_common.processes import ManagedProcess
+from ibvs_testing import wait_for_nodes, wait_until
+
+NODES = ("ibvs_controller", "scara_driver", "stereo_camera", "feature_tracker", "target_predictor")
+
+
+def test_the_hardware_profile_without_calibration_stops_at_once_with_the_nodes_error(ros_env, tmp_path):
+    started = time.monotonic()
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "hardware",
+                             "--wait-timeout", "30", "--log-dir", str(tmp_path / "log")], env=ros_env, cwd=tmp_path,
+                            capture_output=True, text=True, timeout=60)
+    elapsed = time.monotonic() - started
+    output = result.stdout + result.stderr
+    assert result.returncode == 1, output
+    assert "calib/left.yaml" in output and "exited during start-up" in output, output
+    assert "not in the graph after" not in output
+    assert elapsed < 25.0, f"the launch waited {elapsed:.1f} s for a node that had already exited"
+
+
+def test_a_missing_profile_is_one_line_and_exit_code_2(ros_env, tmp_path):
+    result = subprocess.run([sys.executable, "-m", "ibvs_bringup.launcher", "--profile", str(tmp_path / "none.yaml")],
+                            env=ros_env, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.strip().startswith("ibvs_launch: profile") and "not found" in result.stderr
+
+
+def launch(ros_env, tmp_path, namespace):
+    return ManagedProcess(namespace, [sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "sim_static",
+                                      "--namespace", namespace, "--log-dir", str(tmp_path / namespace)], ros_env)
+
+
+@pytest.mark.e2e
+def test_two_namespaced_cells_share_a_domain_without_crosstalk(ros_env, probe, tmp_path):
+    from sensor_msgs.msg import PointCloud2
+
+    cells = [launch(ros_env, tmp_path, name) for name in ("cell1", "cell2")]
+    features = {"cell1": [], "cell2": []}
+    for name, received in features.items():
+        probe.create_subscription(PointCloud2, f"/{name}/features/stereo", received.append, 10)
+    try:
+        wanted = [f"/{cell}/{node}" for cell in features for node in NODES]
+        assert not wait_for_nodes(probe, wanted, 120.0), [c.lines[-20:] for c in cells]
+        assert wait_until(probe, lambda: all(len(r) >= 3 for r in features.values()), 120.0), \
+            [c.lines[-20:] for c in cells]
+        topics = dict(probe.get_topic_names_and_types())
+        for cell in features:
+            for topic in ("joint_states", "clock", "features/stereo", "scara/joint_velocity_cmd",
+                          "stereo/left/image_rect"):
+                assert probe.count_publishers(f"/{cell}/{topic}") == 1, (cell, topic)
+            assert probe.count_subscribers(f"/{cell}/clock") >= len(NODES) - 1, "every sim-time node follows its cell"
+        for topic in ("/joint_states", "/clock", "/features/stereo", "/scara/joint_velocity_cmd"):
+            assert probe.count_publishers(topic) == 0 and probe.count_subscribers(topic) == 0, topic
+        assert "/diagnostics" in topics, "diagnostics stay global"
+    finally:
+        for cell in cells:
+            cell.stop()
+    assert all(cell.poll() == 0 for cell in cells), [c.lines[-20:] for c in cells]

@@ -1,0 +1,87 @@
+"""``ibvs_summary``: the main job's short summary of one or more trial reports, as Markdown with one figure.
+
+Reads the ``report.json`` of ``ibvs_pick_place`` runs and writes ``summary.md`` (one row a trial: task,
+outcome, convergence time, final error, placement error, latency, joint-limit violations) and
+``summary.png`` (the servo's largest feature error against sim time, the task's states marked), and prints
+the table. Exit code 1 when a report is missing or a trial did not succeed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ibvs_core.files import write_atomically
+
+
+def _figure(value: object, fmt: str) -> str:
+    return "n/a" if value is None else format(value, fmt)
+
+
+def summary_rows(reports: Sequence[dict]) -> list[str]:
+    """The Markdown table of the trials."""
+    rows = ["| trial | outcome | converged (sim s) | final error (px) | placed within (mm / deg) | "
+            "image → command latency median (ms) | joint-limit violations | wall (s) |",
+            "|---|---|---|---|---|---|---|---|"]
+    for report in reports:
+        placement = (f"{report['placement_error_mm']:.2f} / {report['placement_yaw_error_deg']:.2f}"
+                     if "placement_error_mm" in report else "n/a")
+        latency = report.get("latency_ms", {}).get("median")
+        rows.append(f"| {report['mode']} {report['task']}, {report['scenario']} | "
+                    f"{'SUCCESS' if report['success'] else 'FAILED'} ({report.get('final_state', '')}) | "
+                    f"{_figure(report.get('convergence_time_s'), '.2f')} | {_figure(report.get('final_error_px'), '.3f')} | "
+                    f"{placement} | {_figure(latency, '.1f')} | {report.get('joint_limit_violations', 'n/a')} | "
+                    f"{_figure(report.get('wall_time_s'), '.0f')} |")
+    return rows
+
+
+def plot(reports: Sequence[dict], path: Path) -> None:
+    """The largest feature error against sim time, one line a trial, the first trial's states marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(9, 4.2))
+    for report in reports:
+        series = report.get("series", {})
+        if series.get("t"):
+            axis.semilogy(series["t"], series["max_point_error_px"], label=f"{report['mode']} {report['scenario']}")
+    for t, state in reports[0].get("series", {}).get("states", []) if reports else []:
+        if t >= 0.0:
+            axis.axvline(t, color="0.7", lw=0.8)
+            axis.text(t, axis.get_ylim()[1], state, rotation=90, va="top", ha="right", fontsize=7, color="0.35")
+    axis.set(xlabel="sim time since enable (s)", ylabel="largest feature error (px)",
+             title="servo error during the pick and place (pick servo, then the place servo)")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(loc="lower left")
+    figure.tight_layout()
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(prog="ibvs_summary", description=__doc__.splitlines()[0])
+    parser.add_argument("reports", nargs="+", type=Path, help="report.json files of ibvs_pick_place")
+    parser.add_argument("--out", type=Path, default=Path("results/summary.md"))
+    args = parser.parse_args(argv)
+    missing = [str(path) for path in args.reports if not path.is_file()]
+    if missing:
+        print(f"ibvs_summary: no report at {missing}", file=sys.stderr)
+        return 1
+    reports = [json.loads(path.read_text()) for path in args.reports]
+    figure = args.out.with_suffix(".png")
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    plot(reports, figure)
+    rows = summary_rows(reports)
+    write_atomically(args.out, "# Main job summary\n\n" + "\n".join(rows) + f"\n\n![servo error]({figure.name})\n")
+    print("\n".join(rows))
+    print(f"summary: {args.out}, figure {figure}")
+    return 0 if all(report["success"] for report in reports) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The full benchmark suite (about 40 minutes on 2 cores), from a fresh clone: set-up (idempotent), then
+# 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators, recording
+#    (JSON in results/);
+# 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
+# 3. the paper's Table 1: five cases x five scenarios, one seed (results/table1/table1.md + figures);
+# 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json).
+# Each step reports its own failures; the exit code is non-zero when any step failed.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${IBVS_VENV:-$ROOT/.venv}"
+bash "$ROOT/scripts/setup.sh"
+cd "$ROOT"
+eval "$("$VENV/bin/python" -m ibvs_common.ros_env --log-dir "$ROOT/ros2_ws/log/ros_bench")"
+failed=()
+step() { local name=$1; shift; "$@" || failed+=("$name"); }
+step math_core "$VENV/bin/python" benchmarks/math_core.py --json results/math_core.json
+# (PyBullet's EGL plugin chatters on stdout; its lines are filtered out)
+step simulator bash -o pipefail -c "'$VENV/bin/python' benchmarks/simulator.py --json results/simulator.json \
+  --sim-seconds 1 --lockstep-seconds 4 2>&1 | grep --line-buffered -vE \
+  '^(ven =|Vendor =|Version =|Renderer =|GL_|EGL device|Loaded EGL|Destroy EGL|pybullet build)'"
+step vision "$VENV/bin/python" benchmarks/vision.py --json results/vision.json --frames 3
+step estimators "$VENV/bin/python" benchmarks/estimators.py --json results/estimators.json
+step pick_place_stereo "$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo
+step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono
+step table1 "$VENV/bin/ibvs_table1" --seed 0 --duration 14 --out results/table1
+step fault_suite "$VENV/bin/ibvs_fault_suite" --short --out results/fault_suite
+step safety_trials "$VENV/bin/ibvs_safety_trials" --trials 100 --json results/safety_trials.json
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "benchmarks: failed steps: ${failed[*]}"
+  exit 1
+fi
+echo "benchmarks: all steps done"
