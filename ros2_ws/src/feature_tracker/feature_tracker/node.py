@@ -19,7 +19,7 @@ from sensor_msgs.msg import Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
-from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
+from feature_tracker.targets import TARGET_MODELS, ArucoTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
@@ -89,10 +89,6 @@ class FeatureTrackerNode(Node):
                 self.get_logger().info(f"now tracking marker {parameter.value}")
         return SetParametersResult(successful=True)
 
-    def _detect(self, grey: np.ndarray, bgr: np.ndarray) -> np.ndarray:
-        if isinstance(self.target, BlobTarget):
-            return self.target.detect_colour(bgr)
-        return self.target.detect(preprocess(grey, self.denoise, self.sharpen))
 
     def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
         started = time.perf_counter()
@@ -114,7 +110,8 @@ class FeatureTrackerNode(Node):
         except IbvsInputError:
             self._stats["no_baseline_in_camera_info"] += 1
             return
-        left_px, right_px = (self._detect(grey, bgr) for grey, bgr in views)
+        left_px, right_px = (self.target.detect(preprocess(grey, self.denoise, self.sharpen), bgr)
+                             for grey, bgr in views)
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._cloud_pub.publish(to_cloud(features, left_msg.header))
         self._stats.update(reasons)

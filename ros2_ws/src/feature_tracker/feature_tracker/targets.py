@@ -89,8 +89,8 @@ class ArucoTarget:
         self._detector = cv2.aruco.ArucoDetector(
             cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, self.dictionary)), parameters)
 
-    def detect(self, grey: np.ndarray) -> np.ndarray:
-        """4x2 corner pixels (NaN when the marker is not found)."""
+    def detect(self, grey: np.ndarray, bgr: np.ndarray | None = None) -> np.ndarray:
+        """4x2 corner pixels (NaN when the marker is not found); the colour image is not needed."""
         corners, ids, _ = self._detector.detectMarkers(grey)
         if ids is not None:
             for marker_corners, marker_id in zip(corners, ids.ravel()):
@@ -121,8 +121,8 @@ class RoundPartTarget:
             raise TargetConfigError(f"round_part block_size must be odd and >= 3, got {self.block_size}")
         self.feature_names = ("centre",) + tuple(f"hole_{k}" for k in range(self.ring_holes))
 
-    def detect(self, grey: np.ndarray) -> np.ndarray:
-        """(1 + ring_holes)x2 hole centres (all NaN unless the whole pattern is found)."""
+    def detect(self, grey: np.ndarray, bgr: np.ndarray | None = None) -> np.ndarray:
+        """(1 + ring_holes)x2 hole centres (all NaN unless the whole pattern is found); grey only."""
         missing = np.full((1 + self.ring_holes, 2), np.nan)
         blurred = cv2.GaussianBlur(grey, (3, 3), 0)
         dark = cv2.adaptiveThreshold(blurred, 255, cv2.ADAPTIVE_THRESH_MEAN_C, cv2.THRESH_BINARY_INV,
@@ -197,8 +197,10 @@ class BlobTarget:
         if any(lo > hi for lo, hi in zip(self.hsv_low, self.hsv_high)):
             raise TargetConfigError(f"empty HSV range {self.hsv_low}..{self.hsv_high}")
 
-    def detect_colour(self, bgr: np.ndarray) -> np.ndarray:
-        """1x2 centroid (NaN when no blob is large enough)."""
+    def detect(self, grey: np.ndarray, bgr: np.ndarray | None = None) -> np.ndarray:
+        """1x2 centroid (NaN when no blob is large enough); needs the colour image ``bgr``."""
+        if bgr is None or bgr.ndim != 3:
+            raise TargetConfigError("the blob target needs a colour image (bgr)")
         mask = cv2.inRange(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), np.array(self.hsv_low), np.array(self.hsv_high))
         count, _, stats, centroids = cv2.connectedComponentsWithStats(mask)
         if count < 2:

@@ -57,9 +57,12 @@ def test_partly_occluded_or_absent_target_gives_no_guess(part):
 def test_blob_centroid_and_bad_configuration():
     image = np.full((120, 160, 3), 200, np.uint8)
     cv2.circle(image, (97, 41), 9, (0, 0, 230), -1)
-    centroid = BlobTarget().detect_colour(image)
+    centroid = BlobTarget().detect(image[:, :, 1], image)
     np.testing.assert_allclose(centroid[0], [97, 41], atol=0.1)
-    assert np.isnan(BlobTarget().detect_colour(np.full((50, 50, 3), 200, np.uint8))).all()
+    blank = np.full((50, 50, 3), 200, np.uint8)
+    assert np.isnan(BlobTarget().detect(blank[:, :, 0], blank)).all()
+    with pytest.raises(TargetConfigError, match="colour"):
+        BlobTarget().detect(blank[:, :, 0])
     with pytest.raises(TargetConfigError):
         BlobTarget(hsv_low=(50, 0, 0), hsv_high=(10, 255, 255))
     with pytest.raises(TargetConfigError):

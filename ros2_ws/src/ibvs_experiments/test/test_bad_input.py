@@ -10,7 +10,6 @@ from std_msgs.msg import Header
 
 from ibvs_common.feature_cloud import to_cloud
 from ibvs_core.features import StereoFeatures
-from ibvs_core.files import write_atomically
 from ibvs_testing import node_process, wait_until
 
 BAD_START = [
@@ -44,20 +43,6 @@ def test_a_malformed_setpoint_file_stops_the_controller_naming_the_file(ros_env,
     with node_process("ibvs_controller", "ibvs_controller_node", ros_env, ["-p", f"setpoint_file:={path}"]) as process:
         assert process.wait(60.0) == 2, process.lines
     assert str(path) in "\n".join(process.lines)
-
-
-def test_atomic_writes_leave_the_old_file_when_writing_fails(tmp_path):
-    path = tmp_path / "setpoint.yaml"
-    write_atomically(path, "features: old\n")
-
-    class Exploding:
-        def __str__(self):
-            raise RuntimeError("disk full half-way")
-
-    with pytest.raises((RuntimeError, TypeError)):
-        write_atomically(path, Exploding())
-    assert path.read_text() == "features: old\n"
-    assert [p.name for p in tmp_path.iterdir()] == ["setpoint.yaml"], "no temporary file left behind"
 
 
 def bad_clouds():

@@ -20,4 +20,5 @@ def test_the_trials_count_violations_when_the_gate_lets_everything_through(tmp_p
     results = [safety_trials.run_trial(seed, 3.0, tmp_path) for seed in range(100, 104)]
     assert sum(r.velocity_violations + r.position_violations for r in results) > 0
     assert all(not r.crashed for r in results), [r.crashed for r in results]
-    assert np.isfinite([r.final_error_px for r in results if r.final_error_px is not None]).all()
+    errors = [r.final_error_px for r in results if r.final_error_px is not None]
+    assert errors and np.isfinite(errors).all(), "the trials that servoed report a finite final error"

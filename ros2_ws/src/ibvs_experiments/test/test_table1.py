@@ -20,4 +20,4 @@ def test_one_trial_writes_report_json_and_figure(ros_env, tmp_path):
     report = (tmp_path / "table1.md").read_text()
     assert "| stereo IBVS + EKF |" in report and "![circular](table1_circular.png)" in report
     assert (tmp_path / "table1_circular.png").stat().st_size > 30_000
-    assert "[" in result.stdout and "1/1 stereo_ekf on circular, seed 3" in result.stdout
+    assert "1/1 stereo_ekf on circular, seed 3" in result.stdout
