@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ibvs_core.files import write_atomically
+from ibvs_tools.bag_tool import broken_at_gaps
 
 
 def _figure(value: object, fmt: str) -> str:
@@ -37,6 +38,19 @@ def summary_rows(reports: Sequence[dict]) -> list[str]:
     return rows
 
 
+def state_marks(states: Sequence[Sequence], merge_s: float = 0.4) -> list[tuple[float, str]]:
+    """Where to mark the task's states: one mark for the states entered within ``merge_s`` of each other."""
+    marks: list[tuple[float, str]] = []
+    for t, state in states:
+        if t < 0.0:
+            continue
+        if marks and t - marks[-1][0] < merge_s:
+            marks[-1] = (marks[-1][0], f"{marks[-1][1]}, {state}")
+        else:
+            marks.append((float(t), str(state)))
+    return marks
+
+
 def plot(reports: Sequence[dict], path: Path) -> None:
     """The largest feature error against sim time, one line a trial, the first trial's states marked."""
     import matplotlib
@@ -48,11 +62,12 @@ def plot(reports: Sequence[dict], path: Path) -> None:
     for report in reports:
         series = report.get("series", {})
         if series.get("t"):
-            axis.semilogy(series["t"], series["max_point_error_px"], label=f"{report['mode']} {report['scenario']}")
-    for t, state in reports[0].get("series", {}).get("states", []) if reports else []:
-        if t >= 0.0:
-            axis.axvline(t, color="0.7", lw=0.8)
-            axis.text(t, axis.get_ylim()[1], state, rotation=90, va="top", ha="right", fontsize=7, color="0.35")
+            axis.semilogy(*broken_at_gaps(series["t"], series["max_point_error_px"]),
+                          label=f"{report['mode']} {report['scenario']}")
+    top = axis.get_ylim()[1]
+    for t, label in state_marks(reports[0].get("series", {}).get("states", []) if reports else []):
+        axis.axvline(t, color="0.7", lw=0.8)
+        axis.text(t, top, label, rotation=90, va="top", ha="right", fontsize=7, color="0.35")
     axis.set(xlabel="sim time since enable (s)", ylabel="largest feature error (px)",
              title="servo error during the pick and place (pick servo, then the place servo)")
     axis.grid(True, which="both", alpha=0.3)

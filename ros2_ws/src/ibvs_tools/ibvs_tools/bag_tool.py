@@ -93,25 +93,33 @@ def plot_series(table: Sequence[dict[str, object]], keys: Sequence[str],
     further apart than ``gap_factor`` times the median period, so the line breaks there."""
     times = [message_time(row) for row in table]
     start = min(times)
-    periods = sorted(b - a for a, b in zip(times, times[1:]) if b > a)
-    gap = gap_factor * periods[len(periods) // 2] if periods else float("inf")
     series: dict[str, tuple[list[float], list[float]]] = {}
     for key in keys:
-        xs: list[float] = []
-        ys: list[float] = []
+        points = []
         for time_s, row in zip(times, table):
             try:
-                value = float(row[key])
+                points.append((time_s - start, float(row[key])))
             except (KeyError, TypeError, ValueError):
                 continue
-            if xs and time_s - start - xs[-1] > gap:
-                xs.append(xs[-1])
-                ys.append(float("nan"))
-            xs.append(time_s - start)
-            ys.append(value)
-        if xs:
-            series[key] = (xs, ys)
+        if points:
+            series[key] = broken_at_gaps([x for x, _ in points], [y for _, y in points], gap_factor)
     return series
+
+
+def broken_at_gaps(xs: Sequence[float], ys: Sequence[float], gap_factor: float = 5.0) -> tuple[list[float], list[float]]:
+    """The points with a NaN inserted between two further apart than ``gap_factor`` times the median step,
+    so that a plotted line breaks where the data stopped."""
+    steps = sorted(b - a for a, b in zip(xs, xs[1:]) if b > a)
+    gap = gap_factor * steps[len(steps) // 2] if steps else float("inf")
+    out_x: list[float] = []
+    out_y: list[float] = []
+    for x, y in zip(xs, ys):
+        if out_x and x - out_x[-1] > gap:
+            out_x.append(out_x[-1])
+            out_y.append(float("nan"))
+        out_x.append(float(x))
+        out_y.append(float(y))
+    return out_x, out_y
 
 
 def main(argv: Sequence[str] | None = None) -> int:
