@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from finite_difference import camera_motion_jacobian
 from ibvs_controller.interaction import (
     InvalidFeatureError,
     general_stereo_interaction_matrix,
@@ -10,7 +11,6 @@ from ibvs_controller.interaction import (
 )
 from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
-from scara_description.finite_difference import camera_motion_jacobian
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
 

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
+from finite_difference import central_difference_jacobian
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.kinematic_loop import camera_points, interaction_for, observe
 from ibvs_controller.total_jacobian import total_jacobian
-from scara_description.finite_difference import central_difference_jacobian
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 

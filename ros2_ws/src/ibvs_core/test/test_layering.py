@@ -13,7 +13,7 @@ CORES = [
     "ibvs_core/ibvs_core/errors.py", "ibvs_core/ibvs_core/validation.py", "ibvs_core/ibvs_core/files.py",
     "ibvs_core/ibvs_core/features.py",
     *[f"scara_description/scara_description/{name}.py" for name in
-      ("kinematics", "camera", "stereo_rig", "triangulation", "transforms", "finite_difference", "urdf")],
+      ("kinematics", "camera", "stereo_rig", "triangulation", "transforms", "urdf")],
     *[f"ibvs_controller/ibvs_controller/{name}.py" for name in
       ("interaction", "total_jacobian", "control_law", "kinematic_loop", "servo", "setpoint", "task")],
     "feature_tracker/feature_tracker/targets.py", "feature_tracker/feature_tracker/matching.py",

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
+from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
-from scara_description.finite_difference import central_difference_jacobian
 from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, UnreachablePoseError
 from scara_description.transforms import vee
 

@@ -4,8 +4,8 @@ import time
 import numpy as np
 import pytest
 
+from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
-from scara_description.finite_difference import central_difference_jacobian
 from target_predictor.estimators import ESTIMATORS, ctrv_jacobian, ctrv_step, make_estimator
 
 PERIOD = 1.0 / 30.0
