@@ -23,7 +23,8 @@ setup(
     entry_points={
         'console_scripts': [
             'scara_driver_node = scara_driver_sim.node:main',
-            'scara_firmware_emulator = scara_driver_sim.firmware_emulator:main'
+            'scara_firmware_emulator = scara_driver_sim.firmware_emulator:main',
+            'scara_firmware_sim = scara_driver_sim.firmware_sim:main'
         ],
     },
 )

@@ -57,6 +57,9 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
                      (*sim, "-p", "time_mode:=realtime", "-p", "follow_joint_states:=true")))
 
 
+FIRMWARES = {"emulator": "scara_driver_sim.firmware_emulator", "avr": "scara_driver_sim.firmware_sim"}
+
+
 def firmware_link(args: argparse.Namespace) -> Path:
     """Where the firmware emulator links its pty (``--backend serial``)."""
     return (Path(args.out) / "scara_tty").resolve()
@@ -256,7 +259,7 @@ def run_trial(args: argparse.Namespace) -> dict:
     log = open(out / "nodes.log", "w")
     report: dict = {"scenario": scenario.name, "task": args.task, "backend": args.backend, "mode": args.mode,
                     "faults": args.fault or [], "fault_window_s": [args.fault_start, args.fault_duration],
-                    "estimator": args.estimator,
+                    "estimator": args.estimator, "firmware": args.firmware if args.backend == "serial" else None,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
@@ -265,7 +268,7 @@ def run_trial(args: argparse.Namespace) -> dict:
         from ibvs_common.processes import ManagedProcess
 
         report["time_mode"] = "realtime"
-        firmware = ManagedProcess("firmware", [sys.executable, "-m", "scara_driver_sim.firmware_emulator", "--link",
+        firmware = ManagedProcess("firmware", [sys.executable, "-m", FIRMWARES[args.firmware], "--link",
                                                str(firmware_link(args)), "--start",
                                                *(str(v) for v in load_scenario(scenario).robot_start)], env, output=log)
     with Pipeline(profile, env, output=log) as pipeline:
@@ -297,8 +300,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     missing = wait_for_nodes(node, pipeline.node_names, 60.0)
     if missing:
         raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
-    if not wait_until(node, lambda: monitor.features > 2 or bool(pipeline.dead()), 120.0):
-        raise RuntimeError("no features from the tracker")
+    if not wait_until(node, lambda: (monitor.features > 2 and monitor.positions) or bool(pipeline.dead()), 120.0):
+        raise RuntimeError("no features from the tracker, or no joint states from the driver")
     from std_srvs.srv import SetBool
 
     client = node.create_client(SetBool, "/ibvs/enable")
@@ -423,6 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--backend", choices=("pybullet", "serial"), default="pybullet",
                         help="serial: the driver on the firmware emulator's pty, images from a camera twin "
                              "(realtime; the part's placement cannot be checked: the twin has no gripper)")
+    parser.add_argument("--firmware", choices=tuple(FIRMWARES), default="emulator",
+                        help="serial: the Python firmware emulator, or the reference firmware's AVR build in simavr")
     parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")

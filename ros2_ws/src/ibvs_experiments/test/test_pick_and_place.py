@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 
 def run_runner(ros_env, out, *arguments):
     """ibvs_pick_place with these arguments; its report (the run must exit 0)."""
@@ -26,17 +28,19 @@ def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
     assert states[-1] == "IDLE:done"
 
 
-def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware_emulator(ros_env, tmp_path):
-    """Hardware in the loop: controller -> serial driver -> pty -> emulated firmware; images of the emulated
-    robot's pose from the camera twin. The whole task runs; the twin cannot carry the part, so placement is
-    not checked. Realtime: on a loaded machine the task takes several times its ~35 s, hence the timeouts."""
-    report = run_runner(ros_env, tmp_path, "--backend", "serial", "--small", "--timeout", "180",
+@pytest.mark.parametrize("firmware, banner", [("emulator", "firmware emulator:"), ("avr", "firmware sim:")])
+def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware(ros_env, tmp_path, firmware, banner):
+    """Hardware in the loop: controller -> serial driver -> pty -> the Python firmware emulator, or the reference
+    firmware's AVR build in simavr; images of the robot's pose from the camera twin. The whole task runs; the
+    twin cannot carry the part, so placement is not checked. Realtime: on a loaded machine the task takes
+    several times its ~35 s, hence the timeouts."""
+    report = run_runner(ros_env, tmp_path, "--backend", "serial", "--firmware", firmware, "--small", "--timeout", "180",
                         "--wall-timeout", "400")
-    assert report["backend"] == "serial" and not report["placement_checked"]
+    assert report["backend"] == "serial" and report["firmware"] == firmware and not report["placement_checked"]
     assert report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
     assert report["final_error_px"] < 1.5 and not report["dead_nodes"] and not report["unclean_stops"]
     log = (tmp_path / "nodes.log").read_text()
-    assert "firmware emulator:" in log and "serial backend on" in log
+    assert banner in log and "serial backend on" in log
 
 
 def track(ros_env, tmp_path, estimator):

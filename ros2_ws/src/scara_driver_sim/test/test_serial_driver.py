@@ -1,7 +1,9 @@
-"""The driver node's serial backend against the firmware emulator on a pty, with link faults."""
+"""The driver node's serial backend on a pty, with link faults: against the Python firmware emulator and
+against the reference firmware's AVR build running in simavr (scara_firmware_sim)."""
 import sys
 
 import numpy as np
+import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -12,10 +14,18 @@ from ibvs_testing import node_process, wait_until
 JOINTS = ["shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint"]
 
 
-def emulator(tmp_path, env, *args):
+FIRMWARES = {"python": ("scara_driver_sim.firmware_emulator", "0x0102"),
+             "avr": ("scara_driver_sim.firmware_sim", "0x0200")}
+
+
+@pytest.fixture(params=sorted(FIRMWARES))
+def firmware_kind(request):
+    return request.param
+
+
+def emulator(tmp_path, env, kind, *args):
     link = tmp_path / "scara_tty"
-    process = ManagedProcess("firmware", [sys.executable, "-m", "scara_driver_sim.firmware_emulator", "--link",
-                                          str(link), *args], env)
+    process = ManagedProcess("firmware", [sys.executable, "-m", FIRMWARES[kind][0], "--link", str(link), *args], env)
     return process, link
 
 
@@ -51,8 +61,9 @@ class Observer:
         return any(predicate(level, message, values) for level, message, values in self.diagnostics)
 
 
-def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(ros_env, probe, tmp_path):
-    firmware, link = emulator(tmp_path, ros_env)
+def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(ros_env, probe, tmp_path,
+                                                                                firmware_kind):
+    firmware, link = emulator(tmp_path, ros_env, firmware_kind)
     observer = Observer(probe)
     try:
         with node_process("scara_driver_sim", "scara_driver_node", ros_env,
@@ -75,15 +86,16 @@ def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(
             observer.command([0.3, 0.3, 0.0, 0.3], 0.6)
             assert np.abs(observer.position() - before).max() < 1e-3, "e-stop: no motion"
             assert wait_until(probe, lambda: observer.saw(lambda level, m, v: v.get("link") == "READY"
-                                                          and v.get("firmware_version") == "0x0102"
+                                                          and v.get("firmware_version") == FIRMWARES[firmware_kind][1]
                                                           and "E-STOP" in m and level == 2), 5.0)
         assert driver.poll() == 0, driver.lines
     finally:
         firmware.stop()
 
 
-def test_corrupted_and_lost_bytes_are_counted_and_motion_goes_on(ros_env, probe, tmp_path):
-    firmware, link = emulator(tmp_path, ros_env, "--corrupt-rate", "0.1", "--drop-rate", "0.002", "--seed", "3")
+def test_corrupted_and_lost_bytes_are_counted_and_motion_goes_on(ros_env, probe, tmp_path, firmware_kind):
+    firmware, link = emulator(tmp_path, ros_env, firmware_kind, "--corrupt-rate", "0.1", "--drop-rate", "0.002",
+                              "--seed", "3")
     observer = Observer(probe)
     try:
         with node_process("scara_driver_sim", "scara_driver_node", ros_env,
@@ -98,8 +110,8 @@ def test_corrupted_and_lost_bytes_are_counted_and_motion_goes_on(ros_env, probe,
         firmware.stop()
 
 
-def test_unplug_replug_and_a_stalled_firmware_are_reported_and_recovered(ros_env, probe, tmp_path):
-    firmware, link = emulator(tmp_path, ros_env, "--unplug-after", "4", "--unplug-for", "1.5",
+def test_unplug_replug_and_a_stalled_firmware_are_reported_and_recovered(ros_env, probe, tmp_path, firmware_kind):
+    firmware, link = emulator(tmp_path, ros_env, firmware_kind, "--unplug-after", "4", "--unplug-for", "1.5",
                               "--stall-after", "9", "--stall-for", "1.5")
     observer = Observer(probe)
     try:
