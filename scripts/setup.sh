@@ -37,6 +37,22 @@ if [ "$(cat "$VENV/.ibvs-pkgs" 2>/dev/null)" != "$pkg_hash" ]; then
   echo "$pkg_hash" > "$VENV/.ibvs-pkgs"
 fi
 
+# The firmware toolchain (Debian packages): the AVR build, the simavr harness and the host-built core's tests.
+firmware_packages=(gcc-avr avr-libc simavr libsimavr-dev libelf-dev)
+missing=()
+for package in "${firmware_packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" || missing+=("$package")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
+    echo "setup: installing the firmware toolchain (${missing[*]})"
+    apt-get update -qq > /dev/null
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" > /dev/null
+  else
+    echo "setup: the firmware toolchain is missing (${missing[*]}): apt-get install them to build firmware/"
+  fi
+fi
+
 echo "setup: colcon build --symlink-install"
 (
   cd ros2_ws && mkdir -p log

@@ -25,7 +25,8 @@ setup(
             'ibvs_record = ibvs_tools.recorder:main',
             'ibvs_bag = ibvs_tools.bag_tool:main',
             'ibvs_fault_injector = ibvs_tools.fault_injector:main',
-            'ibvs_node_docs = ibvs_tools.node_docs:main'
+            'ibvs_node_docs = ibvs_tools.node_docs:main',
+            'ibvs_jog = ibvs_tools.jog:main'
         ],
     },
 )

@@ -3,7 +3,8 @@
 Speaks ``docs/serial_protocol.md`` on a pty whose slave path is linked at ``--link`` (a stable name the
 driver opens, as udev would give a real adapter). Joint model: each joint follows its velocity set-point
 with a first-order lag, inside the robot's joint limits (it stops at a limit). It answers HELLO, sends
-JOINT_STATE at ``--rate`` Hz and HEARTBEAT at 10 Hz, and stops the joints (flag HEARTBEAT_LOST) when no
+JOINT_STATE at ``--rate`` Hz and HEARTBEAT at 10 Hz, homes at once on HOME (its joints know their position), and
+stops the joints (flag HEARTBEAT_LOST) when no
 valid frame has come from the host for ``--host-timeout`` s, until a new velocity command arrives.
 
 Faults for tests: ``--corrupt-rate`` (a random byte of an outgoing frame flipped), ``--drop-rate`` (random
@@ -62,6 +63,7 @@ class FirmwareEmulator:
         self.decoder = p.FrameDecoder()
         self.sequence = 0
         self.estop = self.suction = self.heartbeat_lost = False
+        self.homed = 0
         self.at_limit = False
         self.last_host_frame = time.monotonic()
         self.master: int | None = None
@@ -126,11 +128,14 @@ class FirmwareEmulator:
                 self.model.target = np.zeros(4)
         elif frame.type == p.GRIPPER:
             self.suction = bool(values[0])
+        elif frame.type == p.HOME:
+            self.homed |= int(values[0]) & 0x0F
 
     def flags(self) -> int:
         """JOINT_STATE flags."""
         return ((p.FLAG_ESTOP if self.estop else 0) | (p.FLAG_HEARTBEAT_LOST if self.heartbeat_lost else 0) |
-                (p.FLAG_SUCTION | p.FLAG_PART_HELD if self.suction else 0) | (p.FLAG_AT_LIMIT if self.at_limit else 0))
+                (p.FLAG_SUCTION | p.FLAG_PART_HELD if self.suction else 0) | (p.FLAG_AT_LIMIT if self.at_limit else 0) |
+                (p.FLAG_HOMED if self.homed == 0x0F else 0))
 
     def run(self, stop: list[bool]) -> None:
         """Serve until ``stop[0]``."""
