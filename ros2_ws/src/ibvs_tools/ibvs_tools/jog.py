@@ -9,7 +9,8 @@ positions and limits are shown live.
 
 Without a terminal, ``--move joint:NAME:DELTA`` / ``--move tool:AXIS:DELTA``, ``--teach``, ``--enable`` and
 ``--disable`` run in the order given, then the tool exits (exit code 1 when a step or a call fails). Commands
-go to ``scara/joint_velocity_cmd`` (stamped, 50 Hz), so the driver's safety gate and watchdog apply.
+go to ``scara/joint_velocity_cmd`` (stamped, 50 Hz; ``--use-sim-time`` against a simulated pipeline), so the
+driver's safety gate and watchdog apply.
 """
 from __future__ import annotations
 
@@ -197,6 +198,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="ibvs_jog", description=__doc__.splitlines()[0])
     parser.add_argument("--speed", type=float, default=0.2, help="fraction of the joint velocity limits")
     parser.add_argument("--namespace", default="", help="the cell's namespace (e.g. cell1)")
+    parser.add_argument("--use-sim-time", action="store_true",
+                        help="stamp commands with /clock (a simulated pipeline, use_sim_time: true)")
     parser.add_argument("--move", action=_Ordered, metavar="STEP", help="joint:NAME:DELTA or tool:AXIS:DELTA")
     for name in ("teach", "enable", "disable"):
         parser.add_argument(f"--{name}", action=_Ordered, nargs=0, help=f"call the controller: {name}")
@@ -210,7 +213,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     apply_ros_environment()
     rclpy.init()
-    node = rclpy.create_node("ibvs_jog", namespace=args.namespace or None)
+    from rclpy.parameter import Parameter
+
+    node = rclpy.create_node("ibvs_jog", namespace=args.namespace or None,
+                             parameter_overrides=[Parameter("use_sim_time", value=args.use_sim_time)])
     jogger = Jogger(node)
     try:
         if not jogger.wait_for_joints():
