@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The full benchmark suite (about 40 minutes on 2 cores), from a fresh clone: set-up (idempotent), then
-# 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators, recording
-#    (JSON in results/);
+# 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators and the firmware
+#    link (JSON in results/);
 # 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
 # 3. the paper's Table 1: five cases x five scenarios, one seed (results/table1/table1.md + figures);
 # 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json).
@@ -21,6 +21,7 @@ step simulator bash -o pipefail -c "'$VENV/bin/python' benchmarks/simulator.py -
   '^(ven =|Vendor =|Version =|Renderer =|GL_|EGL device|Loaded EGL|Destroy EGL|pybullet build)'"
 step vision "$VENV/bin/python" benchmarks/vision.py --json results/vision.json --frames 3
 step estimators "$VENV/bin/python" benchmarks/estimators.py --json results/estimators.json
+step firmware_link "$VENV/bin/python" benchmarks/firmware_link.py --json results/firmware_link.json
 step pick_place_stereo "$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo
 step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono
 step table1 "$VENV/bin/ibvs_table1" --seed 0 --duration 14 --out results/table1
