@@ -38,10 +38,8 @@ from ibvs_core.files import write_atomically
 from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
 from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
 from scara_description.kinematics import ScaraKinematics
-from scara_driver_sim.scenario import load_scenario
+from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
-
-SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
 
 
 def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ...]:

@@ -54,6 +54,7 @@ from ibvs_core.files import write_atomically
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.transforms import invert_transform
 from scara_driver_sim.safety import CommandRejected, SafetyGate
+from scara_driver_sim.scenario import SMALL_CAMERA
 
 POSITION_TOLERANCE = 1e-3
 VELOCITY_TOLERANCE = 1.02
@@ -61,7 +62,6 @@ WATCHDOG_CHECK_S = 0.2
 STOPPED = 0.02
 RECOVERED_PX = 5.0
 RESUMED = 0.9
-SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
 
 
 @dataclass

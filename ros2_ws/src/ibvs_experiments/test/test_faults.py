@@ -14,9 +14,9 @@ from std_srvs.srv import SetBool
 
 from ibvs_common.paths import package_share
 from ibvs_controller.setpoint import save_setpoint
-from ibvs_experiments.pick_and_place import SMALL_CAMERA
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_testing import fastdds_files, node_process, remove_orphaned_fastdds_files, wait_for_nodes, wait_until
+from scara_driver_sim.scenario import SMALL_CAMERA
 
 
 def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_the_view(ros_env, tmp_path):

@@ -179,12 +179,15 @@ def run_keys(jogger: Jogger, speed: float) -> int:
             if jogger.q is not None and now - shown > 0.2:
                 shown = now
                 print("\r\033[K" + status_line(jogger.q, jogger.kinematics, mode, speed), end="", flush=True)
-    except (OSError, KeyboardInterrupt):
+    except (OSError, termios.error, KeyboardInterrupt):
         pass
     finally:
         jogger.command(np.zeros(4))
-        termios.tcsetattr(stdin, termios.TCSADRAIN, saved)
-        print()
+        try:
+            termios.tcsetattr(stdin, termios.TCSADRAIN, saved)
+            print()
+        except (OSError, termios.error):
+            pass  # the terminal is gone: nothing to restore
     return 0
 
 

@@ -51,6 +51,10 @@ class PathSpec:
     turn_with_path: bool = True
 
 
+SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
+"""The camera settings of a 320x240 scenario (fast trials and tests): half the C920-like default."""
+
+
 @dataclass(frozen=True)
 class CameraSpec:
     """The simulated stereo rig and its images."""
