@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[4]
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "ros2_ws" / "src").glob("*/README.md"))]
+PAGES = [ROOT / "README.md", ROOT / "firmware" / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+         *sorted((ROOT / "ros2_ws" / "src").glob("*/README.md"))]
 
 
 def test_the_readme_is_at_most_200_lines():
