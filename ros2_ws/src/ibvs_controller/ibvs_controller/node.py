@@ -105,6 +105,9 @@ class IbvsControllerNode(Node):
         self.rig = declare_rig(self)
         if declare(self, "enabled", False, "servo from start-up"):
             self.task.enable(True)
+        self.enable_at = declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
+                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
+                                 read_only=True)
         tracker = declare(self, "tracker_node", "feature_tracker", "node whose aruco_id is switched to place",
                           read_only=True)
         self._tracker_parameters = self.create_client(SetParameters, f"{tracker}/set_parameters")
@@ -185,6 +188,9 @@ class IbvsControllerNode(Node):
               prediction: TargetPrediction | None) -> np.ndarray:
         """One step of the task, with the servo law evaluated on this frame's features."""
         ready = set(self.infos) == {"left", "right"}
+        if 0.0 <= self.enable_at <= now:
+            self.enable_at = -1.0
+            self.task.enable(True)
         if ready and self.task.servoing:
             self._check_pair()
 

@@ -47,8 +47,10 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
     twin that renders the emulated robot's view."""
     sim = ("-p", f"scenario_file:={scenario}", "-p", f"renderer:={args.renderer}")
     if args.backend == "pybullet":
+        hold = ("-p", "hold_until_started:=true") if reproducible(args) else ()
         return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
-                         ("scara_driver_sim:config/scara_driver.yaml",), 1, (*sim, "-p", f"time_mode:={args.time_mode}")),)
+                         ("scara_driver_sim:config/scara_driver.yaml",), 1,
+                         (*sim, "-p", f"time_mode:={args.time_mode}", *hold)),)
     return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node", ("scara_driver_sim:config/scara_driver.yaml",),
                      1, ("-p", "backend:=serial", "-p", f"port:={firmware_link(args)}")),
             NodeSpec("scara_camera_twin", "scara_driver_sim", "scara_driver_node", (), 2,
@@ -56,6 +58,14 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
 
 
 FIRMWARES = {"emulator": "scara_driver_sim.firmware_emulator", "avr": "scara_driver_sim.firmware_sim"}
+ENABLE_AT_S = 1.0
+
+
+def reproducible(args: argparse.Namespace) -> bool:
+    """Lockstep on the simulator: the sim is held at its first frame until the runner has seen the pipeline
+    connected, and the controller enables itself at ``ENABLE_AT_S`` sim seconds, so that one seed gives one
+    result whatever the discovery and scheduling times."""
+    return args.backend == "pybullet" and args.time_mode == "lockstep"
 
 
 def firmware_link(args: argparse.Namespace) -> Path:
@@ -67,6 +77,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     """The pipeline's nodes with this run's parameters."""
     controller = ["-p", f"mode:={args.mode}", "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
                   "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
+                  "-p", f"enable_at_s:={ENABLE_AT_S if reproducible(args) else -1.0}",
                   "-p", f"integral_gain:={args.integral_gain}"]
     spec = load_scenario(scenario)
     target = spec.part
@@ -76,6 +87,9 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
         calibration = save_scenario_calibration(spec, Path(args.out))
         camera = tuple(item for name, path in calibration.items() for item in ("-p", f"{name}:={path}"))
     controller += list(rig)
+    # lockstep applies the answer to a frame at the frame's time + the scenario's latency: the exact horizon,
+    # where the measured one would depend on when /clock reached the predictor
+    lookahead = ("-p", f"lookahead_s:={spec.latency}") if reproducible(args) else ()
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
                    use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
@@ -88,7 +102,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}") +
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
-                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig))))
+                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
+                                                                   *lookahead))))
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
@@ -300,15 +315,27 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
     if not wait_until(node, lambda: (monitor.features > 2 and monitor.positions) or bool(pipeline.dead()), 120.0):
         raise RuntimeError("no features from the tracker, or no joint states from the driver")
-    from std_srvs.srv import SetBool
+    from std_srvs.srv import SetBool, Trigger
 
-    client = node.create_client(SetBool, "/ibvs/enable")
+    if reproducible(args) and args.estimator != "none" and not wait_until(node, lambda: predictor_tracks(monitor), 60.0):
+        raise RuntimeError("the target predictor does not track the first frame's features")
+    if reproducible(args):
+        name, request = "/sim/start", Trigger.Request()
+        client = node.create_client(Trigger, name)
+    else:
+        name, request = "/ibvs/enable", SetBool.Request(data=True)
+        client = node.create_client(SetBool, name)
     if not wait_until(node, client.service_is_ready, 60.0):
-        raise RuntimeError("the controller's /ibvs/enable service did not appear")
-    future = client.call_async(SetBool.Request(data=True))
+        raise RuntimeError(f"the {name} service did not appear")
+    future = client.call_async(request)
     if not wait_until(node, future.done, 30.0) or not future.result().success:
-        raise RuntimeError("the controller refused to start servoing")
-    enabled_at = monitor.sim_time
+        raise RuntimeError(f"{name} refused: {future.result().message if future.done() else 'no answer'}")
+    if reproducible(args):
+        if not wait_until(node, lambda: monitor.time_of("SERVOING") is not None or bool(pipeline.dead()), 120.0):
+            raise RuntimeError(f"the controller did not enable itself at {ENABLE_AT_S} s")
+        enabled_at = ENABLE_AT_S
+    else:
+        enabled_at = monitor.sim_time
     if args.task == "track":
         _track(args, node, monitor, pipeline, scenario, enabled_at, report)
         return
@@ -342,6 +369,14 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     placed = not report["placement_checked"] or (report.get("placement_error_mm", 1e9) <= args.tolerance_mm
                                                  and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
     report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0 and placed)
+
+
+def predictor_tracks(monitor: Monitor) -> bool:
+    """The predictor's last status reports every feature tracked (it has the joint states and a first frame)."""
+    if not monitor.predictor_status:
+        return False
+    last = monitor.predictor_status[-1]
+    return int(last.get("features", 0)) > 0 and last.get("tracked") == last.get("features")
 
 
 def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path, enabled_at: float,

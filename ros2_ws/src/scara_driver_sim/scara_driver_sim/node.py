@@ -81,6 +81,10 @@ class ScaraDriverNode(DriverCommands, Node):
         self.lockstep_timeout = declare(self, "lockstep_timeout", 2.0, "wall s to wait for a frame's answer",
                                         minimum=0.05, maximum=60.0)
         self.publish_images = declare(self, "publish_images", True, "render and publish the stereo images")
+        self.hold_until_started = declare(self, "hold_until_started", False, "lockstep: hold at frame 0 (resent) until "
+                                          "sim/start is called, so that a trial starts from a connected pipeline",
+                                          read_only=True)
+        self._started = threading.Event()
         self.twin = declare(self, "follow_joint_states", False, "camera twin: follow /joint_states of the serial "
                             "backend, render its view, take no commands", read_only=True)
         if self.twin and self.time_mode != "realtime":
@@ -133,6 +137,7 @@ class ScaraDriverNode(DriverCommands, Node):
         if not self.twin:
             self.create_service(SetBool, "scara/gripper", self._on_gripper)
         self.create_service(Trigger, "sim/reset", self._on_reset)
+        self.create_service(Trigger, "sim/start", self._on_start)
 
     def _on_robot_joints(self, msg: JointState) -> None:
         try:
@@ -248,6 +253,7 @@ class ScaraDriverNode(DriverCommands, Node):
             if pending_frame is not None and now >= pending_frame + self.scenario.latency - FRAME_EPSILON:
                 self._apply_answer(pending_frame)
                 pending_frame = None
+                self._hold_at_start()
             if self.twin and self._twin_q is not None:
                 self.world.follow(self._twin_q)
             elif self.twin:
@@ -264,6 +270,26 @@ class ScaraDriverNode(DriverCommands, Node):
             self._rtf = elapsed_sim / elapsed_wall if elapsed_wall > 0 else 0.0
             if self.time_mode == "realtime" and elapsed_sim > elapsed_wall:
                 time.sleep(elapsed_sim - elapsed_wall)
+
+    def _hold_at_start(self) -> None:
+        """With ``hold_until_started``: hold after the first frame, resending it and the joint state, until
+        ``sim/start``."""
+        if not self.hold_until_started or self._started.is_set():
+            return
+        self.get_logger().info("lockstep: holding at the first frame until sim/start")
+        resend_at = time.monotonic() + LOCKSTEP_RESEND_S
+        while self._running.is_set() and not self._started.is_set():
+            self._serve_requests()
+            if time.monotonic() >= resend_at:
+                self._resend_frame()
+                self._publish_joint_state()
+                resend_at += LOCKSTEP_RESEND_S
+            time.sleep(0.01)
+
+    def _on_start(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self._started.set()
+        response.success, response.message = True, f"sim time runs from {self.world.time:.3f} s"
+        return response
 
     def _apply_answer(self, frame_time: float) -> None:
         key = round(frame_time, 6)
