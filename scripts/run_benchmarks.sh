@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# The full benchmark suite (about 40 minutes on 2 cores), from a fresh clone: set-up (idempotent), then
+# The full benchmark suite, from a fresh clone: set-up (idempotent), then the steps below. Several hours on 2
+# cores: Table 1 alone is ~200 trials of ~30-50 s.
 # 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators and the firmware
 #    link (JSON in results/);
 # 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
-# 3. the paper's Table 1: five cases x five scenarios, one seed (results/table1/table1.md + figures);
+# 3. the paper's Table 1: six cases x five scenarios x five seeds, and the parallel vs verged table
+#    (results/table1/table1.md + figures; the longest step);
 # 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json).
 # Each step reports its own failures; the exit code is non-zero when any step failed.
 set -euo pipefail
@@ -22,9 +24,10 @@ step simulator bash -o pipefail -c "'$VENV/bin/python' benchmarks/simulator.py -
 step vision "$VENV/bin/python" benchmarks/vision.py --json results/vision.json --frames 3
 step estimators "$VENV/bin/python" benchmarks/estimators.py --json results/estimators.json
 step firmware_link "$VENV/bin/python" benchmarks/firmware_link.py --json results/firmware_link.json
+step scaling "$VENV/bin/python" benchmarks/scaling.py --json results/scaling.json
 step pick_place_stereo "$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo
 step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono
-step table1 "$VENV/bin/ibvs_table1" --seed 0 --duration 14 --out results/table1
+step table1 "$VENV/bin/ibvs_table1" --duration 14 --out results/table1
 step fault_suite "$VENV/bin/ibvs_fault_suite" --short --out results/fault_suite
 step safety_trials "$VENV/bin/ibvs_safety_trials" --trials 100 --json results/safety_trials.json
 if [ ${#failed[@]} -gt 0 ]; then

@@ -75,7 +75,8 @@ def firmware_link(args: argparse.Namespace) -> Path:
 
 def build_profile(args: argparse.Namespace, scenario: Path, controller_params: Path) -> Profile:
     """The pipeline's nodes with this run's parameters."""
-    controller = ["-p", f"mode:={args.mode}", "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
+    controller = ["-p", f"mode:={args.mode}", "-p", f"interaction_at:={args.interaction_at}",
+                  "-p", f"auto_grasp:={str(args.task == 'pick_place').lower()}",
                   "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
                   "-p", f"enable_at_s:={ENABLE_AT_S if reproducible(args) else -1.0}",
                   "-p", f"integral_gain:={args.integral_gain}"]
@@ -449,6 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ibvs_pick_place", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="static_aruco", help="scenario name or YAML file")
     parser.add_argument("--mode", choices=("stereo", "mono"), default="stereo")
+    parser.add_argument("--interaction-at", choices=("current", "desired", "mean"), default="current",
+                        help="where the interaction matrix is evaluated (desired: the paper's mono, never updated)")
     parser.add_argument("--task", choices=("pick_place", "track"), default="pick_place")
     parser.add_argument("--estimator", choices=ESTIMATORS, default="none", help="the target predictor's estimator")
     parser.add_argument("--no-feedforward", dest="feedforward", action="store_false",

@@ -1,20 +1,28 @@
 """``ibvs_table1``: the paper's Table 1 through the real node graph (lockstep sim), with figures.
 
-Cases (``--case``): ``mono`` (monocular IBVS, depth of the set-point), ``stereo`` (stereo IBVS),
-``stereo_kf``, ``stereo_ekf``, ``stereo_rls`` (stereo IBVS with the target predictor's estimator and the
-Eq. 30 feed-forward). Scenarios (``--scenario`` names of ``scara_driver_sim/config/scenarios`` or
+Cases (``--case``): ``mono`` (the paper's monocular IBVS: "the image interaction matrix is not updated", so
+L is evaluated once, at the desired features with the set-point's depth), ``mono_known_depth`` (an extra
+row: L at the current features with the set-point's depth, a bound the paper's mono cannot reach),
+``stereo`` (stereo IBVS), ``stereo_kf``, ``stereo_ekf``, ``stereo_rls`` (stereo IBVS with the target
+predictor's estimator and the Eq. 30 feed-forward). Scenarios (``--scenario`` names of ``scara_driver_sim/config/scenarios`` or
 ``--scenario-file`` paths): by default the static grasp and the part on a line, on a curve, on a
 figure-eight and on a conveyor. Each (case, scenario, seed) is one ``ibvs_pick_place --task track`` trial
-of ``--duration`` sim seconds; the seed sets the scenario's seed (image noise of ``--noise-std`` grey
-levels, random walks). Metrics: :mod:`ibvs_experiments.trial_metrics`; the camera speeds at t = 0 are those
+of ``--duration`` sim seconds; the seed sets the scenario's seed (image noise, random walks) and, the
+trials being run in lockstep with the sim held until the pipeline is up and the servo enabled at a fixed
+sim time, one seed gives one result. Five seeds by default; each cell reports the median and the min-max
+over its seeds. Shipped scenarios get ``--noise-std`` grey levels of image noise (1 by default); a
+``--scenario-file`` keeps its own camera settings unless ``--noise-std`` is given.
+Metrics: :mod:`ibvs_experiments.trial_metrics`; the camera speeds at t = 0 are those
 of the first command (left camera, forward kinematics); the time-optimal bound is the least time the
 joints need from the start pose to the servo pose at their velocity limits.
 
 Writes ``--out``/``table1.md`` (the report), ``table1.json`` (or ``--json``), one PNG per scenario and
 each trial's ``report.json`` under ``runs/``; ``--report-only`` rebuilds all of it from those reports.
-``--verge-angle`` runs the trials with a toed-in rig (calibration files from the scenario's ground truth) and
-the tracker's row tolerance at 3 px: left and right see a verged marker in different perspective, so
-their corner errors (up to 0.9 px at 320x240) no longer cancel in the row difference as in a parallel rig.
+The paper's parallel vs non-parallel comparison is a table of its own: the stereo cases run again on
+``--verged-scenario`` (static and circle by default) with a rig toed in by ``--verge-angle`` (0.1 rad by
+default; 0 skips it), calibration files from the scenario's ground truth and the tracker's row tolerance
+at 3 px: left and right see a verged marker in different perspective, so their corner errors (up to 0.9 px
+at 320x240) no longer cancel in the row difference as in a parallel rig.
 """
 from __future__ import annotations
 
@@ -36,11 +44,16 @@ from ibvs_experiments.trial_metrics import json_ready, tracking_figures
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario
 
-CASES = {"mono": ("mono", "none"), "stereo": ("stereo", "none"), "stereo_kf": ("stereo", "kf"),
-         "stereo_ekf": ("stereo", "ekf"), "stereo_rls": ("stereo", "rls")}
-CASE_LABELS = {"mono": "Monocular IBVS", "stereo": "stereo IBVS", "stereo_kf": "stereo IBVS + KF",
-               "stereo_ekf": "stereo IBVS + EKF", "stereo_rls": "stereo IBVS + RLS"}
+CASES = {"mono": ("mono", "none", "desired"), "mono_known_depth": ("mono", "none", "current"),
+         "stereo": ("stereo", "none", "current"), "stereo_kf": ("stereo", "kf", "current"),
+         "stereo_ekf": ("stereo", "ekf", "current"), "stereo_rls": ("stereo", "rls", "current")}
+CASE_LABELS = {"mono": "Monocular IBVS", "mono_known_depth": "mono with known depth (extra)",
+               "stereo": "stereo IBVS", "stereo_kf": "stereo IBVS + KF", "stereo_ekf": "stereo IBVS + EKF",
+               "stereo_rls": "stereo IBVS + RLS"}
 DEFAULT_SCENARIOS = ("static_aruco", "linear", "circular", "figure_eight", "conveyor")
+DEFAULT_VERGED_SCENARIOS = ("static_aruco", "circular")
+DEFAULT_SEEDS = (0, 1, 2, 3, 4)
+SHIPPED_NOISE_STD = 1.0
 VERGED_ROW_TOLERANCE_PX = 3.0
 PAPER_TABLE1 = {"mono": (13.8, 18, 95, 170), "stereo": (4.5, 25, 70, 115), "stereo_kf": (3.6, 8.5, 46, 55),
                 "stereo_ekf": (2.8, 5, 38, 35), "stereo_rls": (3.8, 10, 69, 73)}
@@ -59,20 +72,36 @@ def time_optimal_bound(scenario: Path, clearance: float) -> float:
     return float(np.max(np.abs(q_servo - start) / kinematics.velocity_limits))
 
 
-def run_one(case: str, scenario: Path, seed: int, args: argparse.Namespace, out: Path) -> dict:
-    """One trial (``out/report.json``); returns its summary."""
-    out.mkdir(parents=True, exist_ok=True)
+def trial_scenario(scenario: Path, seed: int, verge_angle: float | None, noise_std: float | None) -> dict:
+    """The scenario of one trial: its seed, and the camera settings the run asks for (a user's file keeps its
+    own unless they are given; shipped scenarios get the Table 1 noise)."""
     data = yaml.safe_load(scenario.read_text()) or {}
     data["seed"] = seed
-    data["camera"] = {**data.get("camera", {}), "noise_std": args.noise_std, "verge_angle": args.verge_angle}
+    camera = dict(data.get("camera", {}))
+    if noise_std is None and scenario.parent == scenario_path("static_aruco").parent:
+        noise_std = SHIPPED_NOISE_STD
+    if noise_std is not None:
+        camera["noise_std"] = noise_std
+    if verge_angle is not None:
+        camera["verge_angle"] = verge_angle
+    data["camera"] = camera
+    return data
+
+
+def run_one(case: str, scenario: Path, seed: int, verge_angle: float | None, args: argparse.Namespace,
+            out: Path) -> dict:
+    """One trial (``out/report.json``); returns its summary."""
+    out.mkdir(parents=True, exist_ok=True)
+    data = trial_scenario(scenario, seed, verge_angle, args.noise_std)
     seeded = out / f"{scenario.stem}.yaml"
     write_atomically(seeded, yaml.safe_dump(data, sort_keys=False))
-    mode, estimator = CASES[case]
+    mode, estimator, interaction_at = CASES[case]
     argv = ["--task", "track", "--scenario", str(seeded), "--mode", mode, "--estimator", estimator,
-            "--duration", str(args.duration), "--out", str(out), "--converge-px", str(args.converge_px)]
+            "--interaction-at", interaction_at, "--duration", str(args.duration), "--out", str(out),
+            "--converge-px", str(args.converge_px)]
     if args.small:
         argv.append("--small")
-    if args.verge_angle > 0.0:
+    if data["camera"].get("verge_angle", 0.0) > 0.0:
         argv += ["--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]
     report = run_trial(build_parser().parse_args(argv))
     write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
@@ -82,6 +111,8 @@ def run_one(case: str, scenario: Path, seed: int, args: argparse.Namespace, out:
 def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: float) -> dict:
     """The figures of the trial in ``out`` (its report.json), recomputed from its series."""
     report = json.loads((out / "report.json").read_text())
+    seeded = yaml.safe_load((out / f"{scenario}.yaml").read_text()) or {}
+    verge_angle = float(seeded.get("camera", {}).get("verge_angle", 0.0))
     series = report.get("series", {})
     figures = tracking_figures(series.get("t", []), series.get("max_point_error_px", []),
                                series.get("mean_point_error_px", []), converge_px).as_dict()
@@ -89,7 +120,7 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
     finite = np.flatnonzero(np.isfinite(twist).all(axis=1))
     twist = twist[finite[:1]] if finite.size else twist[:1]
     converged = figures["convergence_time_s"] is not None
-    return {"case": case, "scenario": scenario, "seed": seed, **figures,
+    return {"case": case, "scenario": scenario, "seed": seed, "verge_angle": verge_angle, **figures,
             "success": bool(converged and report.get("joint_limit_violations") == 0 and not report.get("dead_nodes")
                             and not str(report.get("final_state", "")).startswith("FAULT")),
             "initial_camera_linear_speed_m_s": float(np.linalg.norm(twist[0, :3])),
@@ -102,21 +133,29 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
 
 
 def _stat(values: list) -> str:
+    """Median and min-max of the finite values (n/a when none)."""
     values = [v for v in values if v is not None and np.isfinite(v)]
     if not values:
         return "n/a"
-    return f"{np.mean(values):.2f}" if len(values) == 1 else f"{np.mean(values):.2f} ± {np.std(values):.2f}"
+    if len(values) == 1:
+        return f"{values[0]:.2f}"
+    return f"{np.median(values):.2f} ({np.min(values):.2f}-{np.max(values):.2f})"
 
 
-def markdown_report(runs: list[dict], args: argparse.Namespace, wall_time: float) -> str:
-    """Table 1 shaped report: one row per case, then every (case, scenario) with its seeds."""
+def markdown_report(all_runs: list[dict], args: argparse.Namespace, wall_time: float) -> str:
+    """Table 1 shaped report: one row per case, then every (case, scenario) with its seeds, then the parallel
+    vs verged rig."""
+    runs = [r for r in all_runs if not r.get("verged")]
+    verged = [r for r in all_runs if r.get("verged")]
     moving = [r for r in runs if not r["scenario"].startswith("static")]
     static = [r for r in runs if r["scenario"].startswith("static")]
     cases = [c for c in CASES if any(r["case"] == c for r in runs)]
     durations = sorted({r["duration_s"] for r in runs if r.get("duration_s")}) or [args.duration]
-    lines = [f"# Table 1, measured ({len(runs)} trials, {'/'.join(f'{d:g}' for d in durations)} sim s each, "
-             f"{'320x240' if args.small else '640x480'} images, noise {args.noise_std} grey levels, "
+    lines = [f"# Table 1, measured ({len(all_runs)} trials, {'/'.join(f'{d:g}' for d in durations)} sim s each, "
+             f"{'320x240' if args.small else '640x480'} images, noise "
+             f"{SHIPPED_NOISE_STD if args.noise_std is None else args.noise_std} grey levels, "
              f"trial wall time {wall_time / 60:.1f} min)", "",
+             "Each cell: the median over the seeds, then (min-max).", "",
              "Convergence: first time after which the max point error stays in the band max(converge_px, "
              f"1.2 x p95 of its final third), converge_px = {args.converge_px}; tracking error: RMS of the mean "
              "point error after convergence (moving scenarios). Speeds: the camera twist of the first command.", "",
@@ -126,7 +165,7 @@ def markdown_report(runs: list[dict], args: argparse.Namespace, wall_time: float
              "|---|---|---|---|---|---|---|---|---|---|"]
     for case in cases:
         mine = [r for r in runs if r["case"] == case]
-        paper = PAPER_TABLE1[case]
+        paper = PAPER_TABLE1.get(case, ("n/a", "", "", "n/a"))
         lines.append(
             f"| {CASE_LABELS[case]} | {_stat([r['convergence_time_s'] for r in static if r['case'] == case])} | "
             f"{_stat([r['convergence_time_s'] for r in moving if r['case'] == case])} | "
@@ -149,7 +188,24 @@ def markdown_report(runs: list[dict], args: argparse.Namespace, wall_time: float
                              f"{_stat([r['proportional_lag_px'] for r in group])} | "
                              f"{_stat([r['time_optimal_bound_s'] for r in group])} | "
                              f"{sum(r['success'] for r in group)}/{len(group)} |")
-    failed = [r for r in runs if r.get("error")]
+    if verged:
+        angles = sorted({r["verge_angle"] for r in verged})
+        lines += ["", f"## Parallel vs verged rig (toe-in {', '.join(f'{a:g}' for a in angles)} rad)", "",
+                  "| case | scenario | seeds | convergence, parallel (s) | convergence, verged (s) | "
+                  "tracking RMS, parallel (px) | tracking RMS, verged (px) | linear speed t=0, parallel / verged (mm/s) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for case in dict.fromkeys(r["case"] for r in verged):
+            for scenario in dict.fromkeys(r["scenario"] for r in verged):
+                toed = [r for r in verged if r["case"] == case and r["scenario"] == scenario]
+                flat = [r for r in runs if r["case"] == case and r["scenario"] == scenario]
+                if toed:
+                    lines.append(
+                        f"| {case} | {scenario} | {len(toed)} | {_stat([r['convergence_time_s'] for r in flat])} | "
+                        f"{_stat([r['convergence_time_s'] for r in toed])} | "
+                        f"{_stat([r['tracking_rms_px'] for r in flat])} | {_stat([r['tracking_rms_px'] for r in toed])} | "
+                        f"{_stat([1e3 * r['initial_camera_linear_speed_m_s'] for r in flat])} / "
+                        f"{_stat([1e3 * r['initial_camera_linear_speed_m_s'] for r in toed])} |")
+    failed = [r for r in all_runs if r.get("error")]
     if failed:
         lines += ["", "## Trials that did not run to the end", ""]
         lines += [f"- {r['case']} / {r['scenario']} / seed {r['seed']}: {r['error']}" for r in failed]
@@ -218,12 +274,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all five")
     parser.add_argument("--scenario", action="append", help="shipped scenario name (repeatable)")
     parser.add_argument("--scenario-file", action="append", type=Path, help="your own scenario YAML (repeatable)")
-    parser.add_argument("--seed", action="append", type=int, help="repeatable; default: 0 1")
+    parser.add_argument("--seed", action="append", type=int, help="repeatable; default: 0 1 2 3 4")
     parser.add_argument("--duration", type=float, default=15.0, help="sim seconds of servoing per trial")
-    parser.add_argument("--noise-std", type=float, default=1.0, help="image noise (grey levels)")
+    parser.add_argument("--noise-std", type=float, default=None,
+                        help=f"image noise (grey levels); default {SHIPPED_NOISE_STD} on shipped scenarios, a "
+                             "scenario file's own")
     parser.add_argument("--converge-px", type=float, default=1.5)
     parser.add_argument("--full-size", dest="small", action="store_false", help="640x480 images (slower)")
-    parser.add_argument("--verge-angle", type=float, default=0.0, help="toe-in of the rig (rad); 0 = parallel")
+    parser.add_argument("--verge-angle", type=float, default=0.1,
+                        help="toe-in of the verged table's rig (rad); 0: no verged table")
+    parser.add_argument("--verged-scenario", action="append",
+                        help=f"scenario of the verged table (repeatable; default {' '.join(DEFAULT_VERGED_SCENARIOS)})")
     parser.add_argument("--resume", action="store_true", help="keep the trials already in OUT/runs, run the rest")
     parser.add_argument("--report-only", action="store_true",
                         help="rebuild the report from the trials already in OUT/runs (current metrics)")
@@ -236,37 +297,44 @@ def main(argv: Sequence[str] | None = None) -> int:
     missing = [str(s) for s in scenarios if not s.is_file()]
     if missing:
         parser.error(f"scenario file(s) not found: {missing}")
-    seeds = args.seed or [0, 1]
-    trials = [(c, s, seed) for s in scenarios for c in cases for seed in seeds]
+    seeds = args.seed or list(DEFAULT_SEEDS)
+    trials = [(c, s, seed, None) for s in scenarios for c in cases for seed in seeds]
+    if args.verge_angle > 0.0:
+        verged_scenarios = [scenario_path(n) for n in (args.verged_scenario or DEFAULT_VERGED_SCENARIOS)]
+        trials += [(c, s, seed, args.verge_angle) for s in verged_scenarios for c in cases if c.startswith("stereo")
+                   for seed in seeds]
     runs, started = [], time.monotonic()
-    for index, (case, scenario, seed) in enumerate(trials, 1):
+    for index, (case, scenario, seed, verge) in enumerate(trials, 1):
         elapsed = time.monotonic() - started
         eta = "" if index == 1 else f", about {elapsed / (index - 1) * (len(trials) - index + 1) / 60:.0f} min left"
         bar = "#" * (20 * (index - 1) // len(trials))
-        print(f"[{bar:<20}] {index}/{len(trials)} {case} on {scenario.stem}, seed {seed}{eta}", flush=True)
-        folder = args.out / "runs" / f"{scenario.stem}_{case}_s{seed}"
+        rig = "" if verge is None else f", verged {verge:g} rad"
+        print(f"[{bar:<20}] {index}/{len(trials)} {case} on {scenario.stem}, seed {seed}{rig}{eta}", flush=True)
+        folder = args.out / "runs" / (f"{scenario.stem}_{case}_s{seed}" + ("" if verge is None else f"_verged{verge:g}"))
         done = (folder / "report.json").is_file() and (args.report_only or args.resume)
         try:
             run = run_summary(case, scenario.stem, seed, folder, args.converge_px) if done else \
-                run_one(case, scenario, seed, args, folder)
+                run_one(case, scenario, seed, verge, args, folder)
         except Exception as exc:  # one broken trial is reported, the benchmark goes on
-            run = {"case": case, "scenario": scenario.stem, "seed": seed, "success": False,
+            run = {"case": case, "scenario": scenario.stem, "seed": seed, "verge_angle": verge or 0.0, "success": False,
                    "error": f"{type(exc).__name__}: {exc}", "convergence_time_s": None, "tracking_rms_px": None,
                    "tracking_max_px": None, "initial_camera_linear_speed_m_s": float("nan"),
                    "initial_camera_angular_speed_rad_s": float("nan"), "joint_limit_violations": None,
                    "proportional_lag_px": None, "time_optimal_bound_s": None, "wall_time_s": None,
                    "duration_s": None, "report": ""}
+        run["verged"] = verge is not None
         runs.append(run)
         print(f"    convergence {run['convergence_time_s']} s, tracking RMS {run['tracking_rms_px']} px, "
               f"{'ok' if run['success'] else 'FAILED'}", flush=True)
     wall = sum(r["wall_time_s"] or 0.0 for r in runs)
     write_atomically(args.json or args.out / "table1.json", json.dumps(json_ready(
         {"cases": cases, "scenarios": [s.stem for s in scenarios], "seeds": seeds, "duration_s": args.duration,
+         "verge_angle": args.verge_angle,
          "noise_std": args.noise_std, "small_images": args.small, "wall_time_s": wall, "runs": runs}), indent=1))
     report = markdown_report(runs, args, wall)
     for scenario in scenarios:
         figure = args.out / f"table1_{scenario.stem}.png"
-        plot_scenario(scenario.stem, runs, figure)
+        plot_scenario(scenario.stem, [r for r in runs if not r["verged"]], figure)
         report += f"\n![{scenario.stem}]({figure.name})\n"
     write_atomically(args.out / "table1.md", report)
     print(report)
