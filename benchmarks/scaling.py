@@ -22,7 +22,7 @@ import numpy as np
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.targets import make_target
-from ibvs_controller.kinematic_loop import camera_points, observe
+from ibvs_controller.kinematic_loop import ideal_features
 from ibvs_controller.servo import ServoSettings, servo_step
 from ibvs_controller.setpoint import SetPoint
 from ibvs_core.features import StereoFeatures
@@ -49,15 +49,6 @@ def timed_ms(function, repeats: int) -> dict[str, float]:
         samples.append(time.perf_counter() - start)
     array = 1e3 * np.array(samples)
     return {"median_ms": float(np.median(array)), "p99_ms": float(np.percentile(array, 99))}
-
-
-def features_of(points: np.ndarray, rig: StereoRig, q: np.ndarray) -> StereoFeatures:
-    left, right = observe(points, KIN, rig, q)
-    features = StereoFeatures.empty(len(points))
-    features.valid[:] = True
-    features.left, features.right = left, right
-    features.points = camera_points(points, KIN, q, rig.flange_to_left)
-    return features
 
 
 def circle_points(count: int, rig: StereoRig, q: np.ndarray, radius: float = 0.02) -> np.ndarray:
@@ -109,7 +100,7 @@ def vision_and_control(width: int, height: int, repeats: int) -> dict:
 def points_cost(count: int, repeats: int) -> dict:
     rig = StereoRig()
     points = circle_points(count, rig, Q)
-    goal = features_of(points, rig, Q + np.array([0.02, -0.02, 0.0, 0.05]))
+    goal = ideal_features(points, KIN, rig, Q + np.array([0.02, -0.02, 0.0, 0.05]))
     setpoint = SetPoint(goal.left, goal.right, goal.points, "aruco")
     estimators = [make_estimator("ekf") for _ in range(count)]
     clock = {"t": 0.0}
@@ -121,7 +112,7 @@ def points_cost(count: int, repeats: int) -> dict:
             estimator.predict(clock["t"] + 0.03)
 
     update_all()
-    return {"points": count, "control_step": servo_ms(features_of(points, rig, Q), setpoint, rig, repeats),
+    return {"points": count, "control_step": servo_ms(ideal_features(points, KIN, rig, Q), setpoint, rig, repeats),
             "ekf_update_predict": timed_ms(update_all, repeats)}
 
 

@@ -19,6 +19,7 @@ from ibvs_controller.interaction import (
 )
 from ibvs_controller.total_jacobian import total_jacobian
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform
@@ -51,6 +52,17 @@ def observe(world_points: np.ndarray, kinematics: ScaraKinematics, rig: StereoRi
     left = rig.camera.project(camera_points(world_points, kinematics, q, rig.flange_to_left))
     right = rig.camera.project(camera_points(world_points, kinematics, q, rig.flange_to_right))
     return left, right
+
+
+def ideal_features(world_points: np.ndarray, kinematics: ScaraKinematics, rig: StereoRig,
+                   q: np.ndarray) -> StereoFeatures:
+    """The matched features a perfect tracker would publish for these world points at joints ``q``."""
+    left, right = observe(world_points, kinematics, rig, q)
+    features = StereoFeatures.empty(len(world_points))
+    features.valid[:] = True
+    features.left, features.right = left, right
+    features.points = camera_points(world_points, kinematics, q, rig.flange_to_left)
+    return features
 
 
 def interaction_for(mode: str, rig: StereoRig, left: np.ndarray, right: np.ndarray,

@@ -2,11 +2,10 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.kinematic_loop import camera_points, observe, table_square
+from ibvs_controller.kinematic_loop import ideal_features, table_square
 from ibvs_controller.servo import ServoSettings, servo_step
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
 from ibvs_core.errors import IbvsInputError
-from ibvs_core.features import StereoFeatures
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 
@@ -16,12 +15,7 @@ Q_GOAL = np.array([0.3, 1.2, 0.1, 0.2])
 
 
 def features_at(points, q):
-    left, right = observe(points, KIN, RIG, q)
-    features = StereoFeatures.empty(len(points))
-    features.valid[:] = True
-    features.left, features.right = left, right
-    features.points = camera_points(points, KIN, q, RIG.flange_to_left)
-    return features
+    return ideal_features(points, KIN, RIG, q)
 
 
 def setpoint_of(points):

@@ -187,13 +187,11 @@ class FirmwareEmulator:
         self.unplug()
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The emulator's options."""
-    parser = argparse.ArgumentParser(prog="scara_firmware_emulator", description=__doc__.splitlines()[0])
+def add_firmware_options(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The options every emulated firmware takes (this emulator and ``scara_firmware_sim``): the link, the
+    start joints, the seed and the link faults."""
     parser.add_argument("--link", default="/tmp/scara_fw/tty", help="stable path of the emulated serial port")
-    parser.add_argument("--rate", type=float, default=100.0, help="JOINT_STATE rate (Hz)")
     parser.add_argument("--start", type=float, nargs=4, default=[0.2, 1.5, 0.05, 0.3], help="start joints")
-    parser.add_argument("--host-timeout", type=float, default=0.25, help="s without host frames before stopping")
     parser.add_argument("--corrupt-rate", type=float, default=0.0, help="fraction of frames with a flipped bit")
     parser.add_argument("--drop-rate", type=float, default=0.0, help="fraction of outgoing bytes lost")
     parser.add_argument("--unplug-after", type=float, default=-1.0, help="s after start to unplug (-1: never)")
@@ -201,6 +199,15 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--stall-after", type=float, default=-1.0, help="s after start to stall (-1: never)")
     parser.add_argument("--stall-for", type=float, default=1.0)
     parser.add_argument("--seed", type=int, default=0)
+    return parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The emulator's options."""
+    parser = add_firmware_options(argparse.ArgumentParser(prog="scara_firmware_emulator",
+                                                          description=__doc__.splitlines()[0]))
+    parser.add_argument("--rate", type=float, default=100.0, help="JOINT_STATE rate (Hz)")
+    parser.add_argument("--host-timeout", type=float, default=0.25, help="s without host frames before stopping")
     return parser
 
 

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ibvs_core.errors import IbvsInputError
+from scara_driver_sim.firmware_emulator import add_firmware_options
 
 
 class FirmwareBuildError(IbvsInputError):
@@ -43,19 +44,8 @@ def build(folder: Path) -> tuple[Path, Path]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The emulator's options, for the simulated AVR."""
-    parser = argparse.ArgumentParser(prog="scara_firmware_sim", description=__doc__.splitlines()[0])
-    parser.add_argument("--link", default="/tmp/scara_fw/tty", help="stable path of the simulated serial port")
-    parser.add_argument("--start", type=float, nargs=4, default=[0.2, 1.5, 0.05, 0.3],
-                        help="the parked position (EEPROM) and the steppers' true start")
-    parser.add_argument("--corrupt-rate", type=float, default=0.0, help="fraction of frames with a flipped bit")
-    parser.add_argument("--drop-rate", type=float, default=0.0, help="fraction of outgoing bytes lost")
-    parser.add_argument("--unplug-after", type=float, default=-1.0, help="s after start to unplug (-1: never)")
-    parser.add_argument("--unplug-for", type=float, default=1.0)
-    parser.add_argument("--stall-after", type=float, default=-1.0, help="s after start to stall (-1: never)")
-    parser.add_argument("--stall-for", type=float, default=1.0)
-    parser.add_argument("--seed", type=int, default=0)
-    return parser
+    """The emulator's link, start and fault options, for the simulated AVR."""
+    return add_firmware_options(argparse.ArgumentParser(prog="scara_firmware_sim", description=__doc__.splitlines()[0]))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
