@@ -153,10 +153,9 @@ class Monitor:
         self.depths: list[float] = []
         self.steps: list[tuple[float, float, float, float]] = []
         self.limited: list[str] = []
-        self.step_joints: list[np.ndarray] = []
+        self.joint_stamps: list[float] = []
         self.step_velocities: list[list[float]] = []
-        self.step_pixels: list[np.ndarray] = []
-        self.last_pixels: np.ndarray | None = None
+        self.pixels_by_stamp: dict[float, np.ndarray] = {}
         self.predictor_status: list[dict[str, str]] = []
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
         node.create_subscription(String, "/ibvs/status", self._on_status, 50)
@@ -176,6 +175,20 @@ class Monitor:
     def _on_joints(self, msg) -> None:
         self.sim_time = stamp_to_seconds(msg.header.stamp)
         self.positions.append(np.array(msg.position))
+        self.joint_stamps.append(self.sim_time)
+
+    def joints_at(self, stamp: float) -> np.ndarray:
+        """The joints of the last joint state stamped at or before ``stamp`` (by stamp, not by arrival, so
+        that a lockstep trial's figures do not depend on message timing)."""
+        stamps = np.array(self.joint_stamps)
+        earlier = np.flatnonzero(stamps <= stamp + 1e-9)
+        if not earlier.size:
+            return np.full(4, np.nan)
+        return self.positions[int(earlier[np.argmax(stamps[earlier])])]
+
+    def pixels_at(self, stamp: float) -> np.ndarray | None:
+        """The measured feature pixels (u_l, v_l, u_r, v_r per feature) of the frame stamped ``stamp``."""
+        return self.pixels_by_stamp.get(round(stamp, 6))
 
     def _on_step(self, msg) -> None:
         self.last_step = {kv.key: kv.value for kv in msg.status[0].values}
@@ -183,9 +196,7 @@ class Monitor:
                            float(self.last_step["max_point_error_px"]), float(self.last_step["mean_point_error_px"]),
                            float(self.last_step["gain"])))
         self.limited.append(self.last_step["limited_by"] + ":" + self.last_step["position_limited"])
-        self.step_joints.append(self.positions[-1] if self.positions else np.full(4, np.nan))
         self.step_velocities.append([float(v) for v in self.last_step["qdot"].split()])
-        self.step_pixels.append(self.last_pixels)
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
@@ -206,7 +217,7 @@ class Monitor:
 
         self.features += 1
         features = from_cloud(msg)
-        self.last_pixels = np.hstack([features.left, features.right])
+        self.pixels_by_stamp[round(stamp_to_seconds(msg.header.stamp), 6)] = np.hstack([features.left, features.right])
         if features.valid.any():
             self.depths.append(float(np.mean(features.points[features.valid, 2])))
 
@@ -423,14 +434,14 @@ def _step_series(monitor: Monitor, selected: list[int]) -> dict:
     from scara_description.stereo_rig import StereoRig
 
     kinematics = ScaraKinematics()
-    joints = np.array([monitor.step_joints[k] for k in selected])
+    joints = np.array([monitor.joints_at(monitor.steps[k][0]) for k in selected])
     velocities = np.array([monitor.step_velocities[k] for k in selected])
     mount = StereoRig().flange_to_left
     twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
                        if np.isfinite(q).all() else np.full(6, np.nan) for q, qdot in zip(joints, velocities)])
-    count = next((len(monitor.step_pixels[k]) for k in selected if monitor.step_pixels[k] is not None), 4)
-    pixels = [np.full((count, 4), np.nan) if monitor.step_pixels[k] is None else monitor.step_pixels[k]
-              for k in selected]
+    step_pixels = [monitor.pixels_at(monitor.steps[k][0]) for k in selected]
+    count = next((len(p) for p in step_pixels if p is not None), 4)
+    pixels = [np.full((count, 4), np.nan) if p is None else p for p in step_pixels]
     return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),
             "camera_twist": twists.round(5).tolist(),
             "feature_pixels": [np.asarray(p).round(2).tolist() for p in pixels]}

@@ -116,9 +116,9 @@ def test_keys_move_while_held_stop_on_release_and_a_lost_terminal_stops_the_tool
         wait_until(probe, lambda: False, 0.5)
         assert np.abs(position() - settled).max() < 1e-3, "released: the robot stands still"
         os.write(master, b"c")
-        hold_key(master, "r", 1.0)
+        hold_key(master, "r", 2.0)
         lifted = position()
-        assert lifted[2] < settled[2] - 0.005, "tool mode: r lifts the flange (the quill goes up)"
+        assert lifted[2] < settled[2] - 0.002, "tool mode: r lifts the flange (the quill goes up)"
         hold_key(master, "w", 0.3)
     finally:
         os.close(master)

@@ -10,7 +10,7 @@ The estimator and its noise settings change at run time (the tracks restart).
 from __future__ import annotations
 
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -82,6 +82,11 @@ class TargetPredictorNode(Node):
         self._prediction_pub = self.create_publisher(PointCloud2, "target/prediction", 10)
         self._diagnostics = DiagnosticsPublisher(self, "prediction")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.joint_wait = declare(self, "joint_state_wait_s", 0.05, "wait this long (wall s) for the joint state "
+                                  "of a frame's stamp before extrapolating the last one", minimum=0.0, maximum=0.5,
+                                  read_only=True)
+        self._waiting: deque[tuple[float, PointCloud2]] = deque()
+        self.create_timer(0.01, self._flush_waiting, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _estimator_settings(self, changed: dict) -> EstimatorSettings:
         return EstimatorSettings(**{name: changed.get(name, self.get_parameter(name).value)
@@ -107,11 +112,28 @@ class TargetPredictorNode(Node):
             self.counters["bad_joint_states"] += 1
             return
         self.history.add(stamp_to_seconds(msg.header.stamp), q, np.zeros(len(q)) if qdot is None else qdot)
+        self._flush_waiting()
+
+    def _flush_waiting(self) -> None:
+        """Process the frames whose joint state has come, or that have waited ``joint_state_wait_s``."""
+        while self._waiting:
+            arrived, msg = self._waiting[0]
+            if not self.history.covers(stamp_to_seconds(msg.header.stamp)) and \
+                    time.monotonic() - arrived < self.joint_wait:
+                return
+            self._waiting.popleft()
+            self._process(msg)
 
     def _camera_pose(self, q: np.ndarray) -> np.ndarray:
         return self.kinematics.forward(q) @ flange_to_rectified_left(self.rig, self.infos["left"])
 
     def _on_features(self, msg: PointCloud2) -> None:
+        """Frames wait (in order) for the joint state of their stamp, so the camera pose is interpolated, not
+        extrapolated: the result then does not depend on which topic's message came first."""
+        self._waiting.append((time.monotonic(), msg))
+        self._flush_waiting()
+
+    def _process(self, msg: PointCloud2) -> None:
         started = time.perf_counter()
         try:
             features = from_cloud(msg)

@@ -45,6 +45,10 @@ class JointHistory:
         while self._samples and self._samples[0][0] < t - self.horizon:
             self._samples.popleft()
 
+    def covers(self, t: float) -> bool:
+        """Whether a joint state stamped at or after ``t`` has arrived (``at(t)`` interpolates, no guess)."""
+        return bool(self._samples) and self._samples[-1][0] >= t
+
     def at(self, t: float) -> np.ndarray | None:
         """Joint positions at ``t``; None outside the history (before it, or too far after its end)."""
         if not self._samples:
