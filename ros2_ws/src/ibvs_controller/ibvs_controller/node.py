@@ -96,7 +96,10 @@ class IbvsControllerNode(Node):
             pick_marker_id=declare(self, "pick_marker_id", 0, "tracker marker id of the part", minimum=0,
                                    maximum=1023),
             place_marker_id=declare(self, "place_marker_id", 1, "tracker marker id of the fixture", minimum=0,
-                                    maximum=1023)), kinematics=self.kinematics)
+                                    maximum=1023),
+            enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
+                                "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
+                                read_only=True)), kinematics=self.kinematics)
         if self.setpoint_path and Path(self.setpoint_path).is_file():
             self.task.pick_setpoint = self._load_setpoint(self.setpoint_path)
         place_file = declare(self, "place_setpoint_file", "", "set-point on the fixture's marker (placing)")
@@ -105,9 +108,6 @@ class IbvsControllerNode(Node):
         self.rig = declare_rig(self)
         if declare(self, "enabled", False, "servo from start-up"):
             self.task.enable(True)
-        self.enable_at = declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
-                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
-                                 read_only=True)
         tracker = declare(self, "tracker_node", "feature_tracker", "node whose aruco_id is switched to place",
                           read_only=True)
         self._tracker_parameters = self.create_client(SetParameters, f"{tracker}/set_parameters")
@@ -188,9 +188,6 @@ class IbvsControllerNode(Node):
               prediction: TargetPrediction | None) -> np.ndarray:
         """One step of the task, with the servo law evaluated on this frame's features."""
         ready = set(self.infos) == {"left", "right"}
-        if 0.0 <= self.enable_at <= now:
-            self.enable_at = -1.0
-            self.task.enable(True)
         if ready and self.task.servoing:
             self._check_pair()
 

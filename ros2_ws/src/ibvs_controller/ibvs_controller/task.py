@@ -73,6 +73,7 @@ class TaskSettings:
     pick_marker_id: int = 0
     place_marker_id: int = 1
     switch_settle_s: float = 0.1
+    enable_at_s: float = -1.0
     move_gain: float = 2.0
     move_tolerance: float = 0.002
 
@@ -117,6 +118,7 @@ class Task:
     target: np.ndarray | None = None
     suction_request: bool | None = None
     switched_at: float | None = None
+    auto_enabled: bool = False
     history: list[str] = field(default_factory=list)
 
     @property
@@ -153,7 +155,11 @@ class Task:
 
     def step(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
         """The command for this frame: the servo law while servoing, joint-space moves in GRASP / PLACE,
-        zero otherwise (and whenever a service request is outstanding)."""
+        zero otherwise (and whenever a service request is outstanding). With ``enable_at_s`` the task enables
+        itself once, at the first frame stamped at or after that time."""
+        if not self.auto_enabled and 0.0 <= self.settings.enable_at_s <= inputs.now:
+            self.auto_enabled = True
+            self.enable(True)
         if self.state == TaskState.IDLE and self.switched_at is not None:
             return _zero(request=SwitchMarker(self.settings.pick_marker_id))
         if self.state in (TaskState.IDLE, TaskState.FAULT) or inputs.q is None or not inputs.ready:

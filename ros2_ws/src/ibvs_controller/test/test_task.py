@@ -151,3 +151,15 @@ def test_an_unreachable_grasp_is_a_fault_and_disable_stops_everything():
     assert task.state == TaskState.FAULT and task.phase.startswith("grasp unreachable")
     task.enable(False)
     assert task.status == "IDLE" and task.target is None
+
+
+def test_enable_at_enables_once_at_the_first_frame_at_or_after_its_time():
+    task = make_task(auto_grasp=False, enable_at_s=10.05)
+    world = World(task)
+    world.frame()
+    world.frame()
+    assert task.state == TaskState.IDLE, "frames at 10.0 and 10.033 s: not yet"
+    assert world.frame().command.any() and task.history == ["SERVOING"], "the frame at 10.067 s servoes"
+    task.enable(False)
+    world.frame()
+    assert task.state == TaskState.IDLE, "once only: a later disable holds"
