@@ -2,7 +2,10 @@ feature_tracker:
   ros__parameters:
     target_model: aruco          # aruco | round_part | blob
     aruco_dictionary: DICT_4X4_50
-    aruco_id: 0
+    aruco_id: 0                  # the part's marker
+    track: part                  # part | fixture (the controller switches it to place)
+    fixture_dictionary: DICT_4X4_50
+    fixture_marker_id: 1         # the marker beside the fixture
     ring_holes: 4                # round_part
     blob_hsv_low: [0, 120, 70]   # blob (OpenCV HSV, hue 0-180)
     blob_hsv_high: [10, 255, 255]

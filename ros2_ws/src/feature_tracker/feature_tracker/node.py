@@ -29,6 +29,8 @@ from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_i
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
 
+TRACK_CHOICES = ("part", "fixture")
+
 SIDES = ("left", "right")
 
 
@@ -49,8 +51,8 @@ class FeatureTrackerNode(Node):
         parameters = {
             "aruco": lambda: {"dictionary": declare(self, "aruco_dictionary", "DICT_4X4_50", "ArUco/AprilTag dictionary",
                                                     read_only=True),
-                              "marker_id": declare(self, "aruco_id", 0, "marker id (changeable at run time: "
-                                                   "the controller switches to the fixture's marker to place)",
+                              "marker_id": declare(self, "aruco_id", 0, "the part's marker id (changeable at run "
+                                                   "time)",
                                                    minimum=0, maximum=1023)},
             "round_part": lambda: {"ring_holes": declare(self, "ring_holes", 4, "holes around the centre", minimum=3,
                                                          maximum=12, read_only=True)},
@@ -59,7 +61,15 @@ class FeatureTrackerNode(Node):
                              "hsv_high": tuple(declare(self, "blob_hsv_high", [10, 255, 255], "HSV upper bound",
                                                        read_only=True))},
         }[model]()
-        self.target = make_target(model, **parameters)
+        self.part_target = make_target(model, **parameters)
+        self.fixture_target = ArucoTarget(
+            dictionary=declare(self, "fixture_dictionary", "DICT_4X4_50", "dictionary of the fixture's marker",
+                               read_only=True),
+            marker_id=declare(self, "fixture_marker_id", 1, "the fixture's marker (followed to place)", minimum=0,
+                              maximum=1023, read_only=True))
+        track = declare(self, "track", "part", "what to follow: the part (its target model) or the fixture's "
+                        "marker (changeable at run time: the controller switches to place)", choices=TRACK_CHOICES)
+        self.target = self.fixture_target if track == "fixture" else self.part_target
         self.add_on_set_parameters_callback(self._on_parameters)
         self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
         self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
@@ -84,9 +94,17 @@ class FeatureTrackerNode(Node):
 
     def _on_parameters(self, parameters) -> SetParametersResult:
         for parameter in parameters:
-            if parameter.name == "aruco_id" and isinstance(self.target, ArucoTarget):
-                self.target = ArucoTarget(dictionary=self.target.dictionary, marker_id=int(parameter.value))
-                self.get_logger().info(f"now tracking marker {parameter.value}")
+            if parameter.name == "track" and parameter.value not in TRACK_CHOICES:
+                return SetParametersResult(successful=False, reason=f"track must be one of {TRACK_CHOICES}")
+        for parameter in parameters:
+            if parameter.name == "aruco_id" and isinstance(self.part_target, ArucoTarget):
+                following_part = self.target is self.part_target
+                self.part_target = ArucoTarget(dictionary=self.part_target.dictionary, marker_id=int(parameter.value))
+                self.target = self.part_target if following_part else self.target
+                self.get_logger().info(f"the part is now marker {parameter.value}")
+            elif parameter.name == "track":
+                self.target = self.fixture_target if parameter.value == "fixture" else self.part_target
+                self.get_logger().info(f"now following the {parameter.value}")
         return SetParametersResult(successful=True)
 
 

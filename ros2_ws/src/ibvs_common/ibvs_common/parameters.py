@@ -3,10 +3,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
 from ibvs_core.errors import IbvsInputError
+from scara_description.kinematics import ScaraKinematics
 
 
 def declare(node: Node, name: str, default: Any, description: str, *, minimum: float | None = None,
@@ -31,3 +33,15 @@ def declare(node: Node, name: str, default: Any, description: str, *, minimum: f
     if choices and value not in choices:
         raise IbvsInputError(f"parameter {name}={value!r} is not one of {choices}")
     return value
+
+
+def declare_kinematics(node: Node) -> ScaraKinematics:
+    """The SCARA model with its ``joint_velocity_limits`` and ``joint_acceleration_limits`` parameters (read-only;
+    joint order shoulder, elbow, quill, wrist; rad/s, m/s and rad/s^2, m/s^2)."""
+    defaults = ScaraKinematics()
+    velocity = declare(node, "joint_velocity_limits", defaults.velocity_limits.tolist(), "largest joint speeds "
+                       "(rad/s; quill m/s)", read_only=True)
+    acceleration = declare(node, "joint_acceleration_limits", defaults.acceleration_limits.tolist(),
+                           "largest joint accelerations (rad/s^2; quill m/s^2)", read_only=True)
+    return ScaraKinematics(velocity_limits=np.array(velocity, dtype=float),
+                           acceleration_limits=np.array(acceleration, dtype=float))

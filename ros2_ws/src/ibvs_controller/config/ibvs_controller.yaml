@@ -4,11 +4,11 @@ ibvs_controller:
     mono_depth: desired          # mono: desired (set-point depth, the paper's case) | constant | stereo
     constant_depth: 0.25         # m
     interaction_at: current      # current | desired | mean
-    gain: 0.8                    # lambda (1/s)
-    adaptive_gain: false         # lambda(|e|) = a exp(-b |e|) + c
-    gain_at_zero: 1.2            # a + c
-    gain_at_infinity: 0.4        # c
-    gain_slope: 0.02             # b (1/px)
+    gain: 0.8                    # constant lambda (1/s) when adaptive_gain is off (the old, slow behaviour)
+    adaptive_gain: true          # ViSP: lambda(x) = (l0 - linf) exp(-l0' x / (l0 - linf)) + linf, x = ||e||_inf (px)
+    gain_at_zero: 6.0            # l0 (1/s): inside the delay's stability limit, docs/servo_tuning.md
+    gain_at_infinity: 2.0        # linf (1/s)
+    gain_slope: 0.3              # l0' (1/(s px))
     damping: 0.0                 # damped least squares of J_T
     feedforward: false           # servo on /target/prediction: predicted features and their de/dt (Eq. 30)
     integral_gain: 0.0           # mu of the integral term, Eq. 31 (1/s^2); 0 = off
@@ -19,7 +19,8 @@ ibvs_controller:
     converge_px: 1.5             # largest point error of convergence (px): ArUco corners are good to ~0.3-0.7 px
     converge_hold_s: 0.3
     auto_grasp: false            # after convergence: descend, grasp, place, release
-    grasp_offset: [0.0, 0.06, 0.0]  # tool move from the servo pose to the grasp, flange frame (m; z = descent)
+    grasp_offset: [0.0, 0.06, 0.0]  # tool move from the servo pose to the grasp, flange frame (m; z = descent);
+                                 # the tool follows the part there (moving or not), ibvs_controller/grasp.py
     place_joints: [0.0, 0.0, 0.0, 0.0]   # taught joints above the fixture
     rig_offset: [0.0, 0.06, 0.0] # rig centre in the flange frame (m)
     rig_baseline: 0.06

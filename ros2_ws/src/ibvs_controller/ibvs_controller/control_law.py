@@ -92,9 +92,8 @@ class IbvsControlLaw:
             if term is not None:
                 task = task - as_finite_array(name, term, (error.size,), ControlLawError)
         velocity, held = self._solve_within_position_limits(jacobian, task, q, period)
-        ratios = np.abs(velocity) / self.limits.velocity
-        scale = 1.0 / ratios.max() if ratios.max() > 1.0 else 1.0
-        return JointCommand(velocity=velocity * scale, error_norm=float(np.linalg.norm(error)),
+        velocity, scale = self.limits.scale_into_velocity(velocity)
+        return JointCommand(velocity=velocity, error_norm=float(np.linalg.norm(error)),
                             condition_number=condition_number(jacobian), velocity_scale=float(scale),
                             position_limited=tuple(self.limits.names[i] for i in np.flatnonzero(held)))
 

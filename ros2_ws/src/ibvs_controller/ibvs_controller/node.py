@@ -26,7 +26,7 @@ from std_srvs.srv import SetBool, Trigger
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
-from ibvs_common.parameters import declare
+from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.stamps import stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
@@ -35,6 +35,7 @@ from ibvs_common.stereo_info import (
     subscribe_rectified_camera_info,
 )
 from ibvs_controller.control_law import ErrorIntegral
+from ibvs_controller.grasp import observe_part
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import (
     INTERACTION_AT,
@@ -46,11 +47,11 @@ from ibvs_controller.servo import (
     servo_step,
 )
 from ibvs_controller.setpoint import SetPoint, SetPointError, load_setpoint, save_setpoint
-from ibvs_controller.task import ServiceRequest, SwitchMarker, Task, TaskInputs, TaskSettings, TaskState
+from ibvs_controller.task import ServiceRequest, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import StereoFeatures, TargetPrediction
 from scara_description.camera import rectified_pair_id
-from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
+from scara_description.kinematics import InvalidJointStateError, reorder_joint_state
 
 SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",
                     "gain_at_zero", "gain_at_infinity", "gain_slope", "damping")
@@ -61,18 +62,25 @@ class IbvsControllerNode(Node):
 
     def __init__(self) -> None:
         super().__init__("ibvs_controller")
-        self.kinematics = ScaraKinematics()
-        declare(self, "mode", "stereo", "stereo or mono IBVS", choices=MODES)
-        declare(self, "mono_depth", "desired", "depth of the mono law", choices=MONO_DEPTHS)
-        declare(self, "constant_depth", 0.25, "depth of mono_depth constant (m)", minimum=0.02, maximum=5.0)
-        declare(self, "interaction_at", "current", "features the interaction matrix is evaluated at",
+        self.kinematics = declare_kinematics(self)
+        servo = ServoSettings()
+        declare(self, "mode", servo.mode, "stereo or mono IBVS", choices=MODES)
+        declare(self, "mono_depth", servo.mono_depth, "depth of the mono law", choices=MONO_DEPTHS)
+        declare(self, "constant_depth", servo.constant_depth, "depth of mono_depth constant (m)", minimum=0.02,
+                maximum=5.0)
+        declare(self, "interaction_at", servo.interaction_at, "features the interaction matrix is evaluated at",
                 choices=INTERACTION_AT)
-        declare(self, "gain", 0.8, "constant gain lambda (1/s)", minimum=0.01, maximum=10.0)
-        declare(self, "adaptive_gain", False, "lambda(|e|) = a exp(-b |e|) + c instead of the constant gain")
-        declare(self, "gain_at_zero", 1.2, "adaptive gain at zero error (a + c)", minimum=0.01, maximum=10.0)
-        declare(self, "gain_at_infinity", 0.4, "adaptive gain far from the goal (c)", minimum=0.01, maximum=10.0)
-        declare(self, "gain_slope", 0.02, "adaptive gain decay b (1/px)", minimum=0.0, maximum=1.0)
-        declare(self, "damping", 0.0, "damping of the pseudo-inverse", minimum=0.0, maximum=1000.0)
+        declare(self, "gain", servo.gain, "constant gain lambda (1/s), used when adaptive_gain is off", minimum=0.01,
+                maximum=30.0)
+        declare(self, "adaptive_gain", servo.adaptive_gain, "ViSP's adaptive gain lambda(||e||_inf) instead of the "
+                "constant gain")
+        declare(self, "gain_at_zero", servo.gain_at_zero, "adaptive gain at zero error, l0 (1/s); keep l0 T below "
+                "the delay's stability limit (docs/servo_tuning.md)", minimum=0.01, maximum=30.0)
+        declare(self, "gain_at_infinity", servo.gain_at_infinity, "adaptive gain far from the goal, linf (1/s)",
+                minimum=0.01, maximum=30.0)
+        declare(self, "gain_slope", servo.gain_slope, "slope of the adaptive gain at zero error, l0' (1/(s px))",
+                minimum=0.0, maximum=100.0)
+        declare(self, "damping", servo.damping, "damping of the pseudo-inverse", minimum=0.0, maximum=1000.0)
         self.feedforward = declare(self, "feedforward", False, "servo on /target/prediction with its de/dt "
                                    "feed-forward (Eq. 30) instead of /features/stereo")
         self.integral = ErrorIntegral(
@@ -93,10 +101,6 @@ class IbvsControllerNode(Node):
             grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
                                        "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture")),
-            pick_marker_id=declare(self, "pick_marker_id", 0, "tracker marker id of the part", minimum=0,
-                                   maximum=1023),
-            place_marker_id=declare(self, "place_marker_id", 1, "tracker marker id of the fixture", minimum=0,
-                                    maximum=1023),
             enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
                                 read_only=True)), kinematics=self.kinematics)
@@ -108,8 +112,8 @@ class IbvsControllerNode(Node):
         self.rig = declare_rig(self)
         if declare(self, "enabled", False, "servo from start-up"):
             self.task.enable(True)
-        tracker = declare(self, "tracker_node", "feature_tracker", "node whose aruco_id is switched to place",
-                          read_only=True)
+        tracker = declare(self, "tracker_node", "feature_tracker", "node whose track parameter is switched to the "
+                          "fixture to place", read_only=True)
         self._tracker_parameters = self.create_client(SetParameters, f"{tracker}/set_parameters")
         self._pending: tuple[ServiceRequest, object] | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
@@ -202,8 +206,14 @@ class IbvsControllerNode(Node):
             self.integral.add(step.error, period, step.command.limited_by != "none")
             return step
 
+        part = None
+        if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
+            camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
+            base_t_camera = self.kinematics.forward(self.q) @ flange_to_rectified_left(self.rig, self.infos["left"])
+            part = observe_part(now, features, base_t_camera, camera,
+                                None if prediction is None else prediction.velocity_left)
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
-                            ready=ready, velocity_limits=self.kinematics.velocity_limits)
+                            ready=ready, period=period, part=part)
         step = self.task.step(inputs, servo)
         if not step.servo_active:
             self.integral.reset()
@@ -219,12 +229,13 @@ class IbvsControllerNode(Node):
     def _call(self, request: ServiceRequest, now: float) -> None:
         """Send the task's service request (one call at a time) and hand the answer back to the task."""
         if self._pending is None:
-            client = self._tracker_parameters if isinstance(request, SwitchMarker) else self._gripper
+            client = self._tracker_parameters if isinstance(request, SwitchTarget) else self._gripper
             if not client.service_is_ready():
                 return
-            if isinstance(request, SwitchMarker):
-                value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=int(request.marker_id))
-                future = client.call_async(SetParameters.Request(parameters=[Parameter(name="aruco_id", value=value)]))
+            if isinstance(request, SwitchTarget):
+                value = ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                       string_value="fixture" if request.fixture else "part")
+                future = client.call_async(SetParameters.Request(parameters=[Parameter(name="track", value=value)]))
             else:
                 future = client.call_async(SetBool.Request(data=request.on))
             self._pending = (request, future)
@@ -234,10 +245,10 @@ class IbvsControllerNode(Node):
             return
         self._pending = None
         result = future.result()
-        if isinstance(pending_request, SwitchMarker):
+        if isinstance(pending_request, SwitchTarget):
             success = bool(result.results) and result.results[0].successful
             if not success:
-                self._count_fault(f"the tracker refused to switch to marker {pending_request.marker_id}")
+                self._count_fault(f"the tracker refused to follow the {'fixture' if pending_request.fixture else 'part'}")
         else:
             success = bool(result.success)
         self.task.answer(pending_request, success, now, self.q)

@@ -3,7 +3,9 @@
 Modes: ``stereo`` (stereo interaction matrix, depth from disparity every frame, Eq. 15-24) and ``mono``
 (left camera only, Eq. 8-9, depth ``desired`` = the set-point's, ``constant`` or ``stereo`` = measured).
 The interaction matrix is evaluated at the ``current`` features, the ``desired`` ones or their ``mean``.
-Gain: constant, or adaptive ``lambda(||e||) = a exp(-b ||e||) + c`` (large near the goal, smaller far).
+Gain: constant, or adaptive in ViSP's form (large near the goal, smaller far, where the velocity limits
+act anyway): ``lambda(x) = (l0 - linf) exp(-l0' x / (l0 - linf)) + linf`` with ``x = ||e||_inf`` (px),
+``l0 = lambda(0)``, ``linf = lambda(inf)`` and ``l0'`` the slope at 0.
 """
 from __future__ import annotations
 
@@ -34,10 +36,10 @@ class ServoSettings:
     constant_depth: float = 0.25
     interaction_at: str = "current"
     gain: float = 0.8
-    adaptive_gain: bool = False
-    gain_at_zero: float = 1.2
-    gain_at_infinity: float = 0.4
-    gain_slope: float = 0.02
+    adaptive_gain: bool = True
+    gain_at_zero: float = 6.0
+    gain_at_infinity: float = 2.0
+    gain_slope: float = 0.3
     damping: float = 0.0
 
     def __post_init__(self) -> None:
@@ -46,12 +48,14 @@ class ServoSettings:
             if value not in choices:
                 raise IbvsInputError(f"{name} must be one of {choices}, got {value!r}")
 
-    def gain_for(self, error_norm: float) -> float:
-        """lambda for this error norm (px)."""
+    def gain_for(self, error_inf_norm: float) -> float:
+        """lambda (1/s) for the largest error component ``||e||_inf`` (px)."""
         if not self.adaptive_gain:
             return self.gain
-        a = self.gain_at_zero - self.gain_at_infinity
-        return a * float(np.exp(-self.gain_slope * error_norm)) + self.gain_at_infinity
+        span = self.gain_at_zero - self.gain_at_infinity
+        if span <= 0.0:
+            return self.gain_at_zero
+        return span * float(np.exp(-self.gain_slope * error_inf_norm / span)) + self.gain_at_infinity
 
 
 @dataclass(frozen=True)
@@ -98,7 +102,7 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
         interaction = desired if settings.interaction_at == "desired" else 0.5 * (current + desired)
     jacobian = total_jacobian(interaction, kinematics, q, flange_to_camera)
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
-    gain = settings.gain_for(float(np.linalg.norm(error)))
+    gain = settings.gain_for(float(np.abs(error).max()))
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)
     command = law.joint_velocity(jacobian, error, q, period, target_feature_velocity=target_feature_velocity,
                                  integral_term=integral_term)

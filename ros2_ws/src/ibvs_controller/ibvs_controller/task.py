@@ -4,30 +4,31 @@ States (published as ``STATE`` or ``STATE:phase``): IDLE -> SERVOING -> CONVERGE
 LOST while the target's features are not all usable (zero command, back to SERVOING when they return);
 FAULT on bad input.
 
-- GRASP: move the tool by ``grasp_offset`` (flange frame: the servo set-point has the part under the camera
-  rig, so the tool moves over it by the rig's offset and descends by the offset's z, blind), switch the
-  suction on, lift back.
+- GRASP: the tool follows the part (moving or not) to the pose ``grasp_offset`` away from the converged one
+  (flange frame: the servo set-point has the part under the camera rig, so the tool moves over it by the
+  rig's offset and descends by the offset's z) with :class:`~ibvs_controller.grasp.GraspApproach`, switches
+  the suction on while still following, and lifts back.
 - PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch the tracker to the
-  fixture's marker and servo on it to the place set-point (fine), descend, release, lift; then switch the
-  tracker back to the part's marker.
+  fixture's marker (whatever the part's target model) and servo on it to the place set-point (fine),
+  descend, release, lift; then switch the tracker back to the part.
 
 Joint-space moves are proportional and scaled into the joint velocity limits. :meth:`Task.step` is called
 once per frame with what the node knows (:class:`TaskInputs`) and a function that computes the servo law
 for a set-point; it returns the joint command and, where the task waits on a service, the request
-(:class:`SwitchMarker`, :class:`SetSuction`) that the node sends and answers through :meth:`Task.answer`.
+(:class:`SwitchTarget`, :class:`SetSuction`) that the node sends and answers through :meth:`Task.answer`.
 """
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import numpy as np
 
+from ibvs_controller.grasp import GraspApproach, GraspSettings, PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
-from scara_description.kinematics import ScaraKinematics, UnreachablePoseError
-from scara_description.transforms import homogeneous
+from scara_description.kinematics import JointLimits, ScaraKinematics, UnreachablePoseError
 
 QUILL = 2
 
@@ -45,10 +46,10 @@ class TaskState(StrEnum):
 
 
 @dataclass(frozen=True)
-class SwitchMarker:
-    """Ask the feature tracker to follow another ArUco marker."""
+class SwitchTarget:
+    """Ask the feature tracker to follow the fixture's marker (``fixture``) or the part."""
 
-    marker_id: int
+    fixture: bool
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,7 @@ class SetSuction:
     on: bool
 
 
-ServiceRequest = SwitchMarker | SetSuction
+ServiceRequest = SwitchTarget | SetSuction
 
 
 @dataclass
@@ -70,8 +71,6 @@ class TaskSettings:
     auto_grasp: bool = False
     grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     place_joints: tuple[float, ...] = ()
-    pick_marker_id: int = 0
-    place_marker_id: int = 1
     switch_settle_s: float = 0.1
     enable_at_s: float = -1.0
     move_gain: float = 2.0
@@ -86,7 +85,8 @@ class TaskInputs:
     q: np.ndarray | None
     features_usable: bool
     ready: bool
-    velocity_limits: np.ndarray
+    period: float = 1.0 / 30.0
+    part: PartObservation | None = None
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,7 @@ class TaskStep:
     servo: ServoStep | None = None
     servo_active: bool = False
     lost: bool = False
+    acceleration_limited: bool = False
 
 
 def _zero(**kwargs: object) -> TaskStep:
@@ -120,6 +121,9 @@ class Task:
     switched_at: float | None = None
     auto_enabled: bool = False
     history: list[str] = field(default_factory=list)
+    last_command: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    approach: GraspApproach | None = None
+    grasp_settings: GraspSettings = field(default_factory=GraspSettings)
 
     @property
     def status(self) -> str:
@@ -144,6 +148,7 @@ class Task:
             return False, "no set-point: teach one or give setpoint_file"
         self.converged_since = None
         self.target = None
+        self.approach = None
         self.suction_request = None
         self.set_state(TaskState.SERVOING if on else TaskState.IDLE)
         return True, self.state.value
@@ -155,13 +160,22 @@ class Task:
 
     def step(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
         """The command for this frame: the servo law while servoing, joint-space moves in GRASP / PLACE,
-        zero otherwise (and whenever a service request is outstanding). With ``enable_at_s`` the task enables
-        itself once, at the first frame stamped at or after that time."""
+        zero otherwise (and whenever a service request is outstanding), reached from the last command within
+        the joint acceleration limits (a smooth start, and a controlled stop: a FAULT or IDLE still brakes at
+        the limits). With ``enable_at_s`` the task enables itself once, at the first frame stamped at or after
+        that time."""
+        wanted = self._step(inputs, servo)
+        limits = JointLimits.from_kinematics(self.kinematics)
+        command, limited = limits.limit_acceleration(wanted.command, self.last_command, inputs.period)
+        self.last_command = command
+        return replace(wanted, command=command, acceleration_limited=limited)
+
+    def _step(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
         if not self.auto_enabled and 0.0 <= self.settings.enable_at_s <= inputs.now:
             self.auto_enabled = True
             self.enable(True)
         if self.state == TaskState.IDLE and self.switched_at is not None:
-            return _zero(request=SwitchMarker(self.settings.pick_marker_id))
+            return _zero(request=SwitchTarget(fixture=False))
         if self.state in (TaskState.IDLE, TaskState.FAULT) or inputs.q is None or not inputs.ready:
             return _zero()
         placing = self.state == TaskState.PLACE
@@ -185,7 +199,9 @@ class Task:
         if self.state == TaskState.LOST:
             self.set_state(TaskState.SERVOING)
         if self.state == TaskState.CONVERGED and self.settings.auto_grasp:
-            self.begin_grasp(inputs.q)
+            self.begin_grasp(inputs.q, inputs.part)
+            if self.approach is not None:
+                return self._follow(inputs)
             return _zero()
         step = servo(setpoint)
         if self.on_servo_error(step.max_point_error_px, inputs.now):
@@ -195,14 +211,27 @@ class Task:
                 self.set_state(TaskState.CONVERGED)
         return TaskStep(command=step.command.velocity, servo=step, servo_active=True)
 
+    def _follow(self, inputs: TaskInputs) -> TaskStep:
+        """GRASP:descend and GRASP:grip: follow the part; on reaching the grasp pose, ask for suction."""
+        if inputs.part is not None:
+            self.approach.observe(inputs.part)
+        step = self.approach.step(inputs.now, inputs.q)
+        if self.phase == "descend" and step.reached:
+            self.suction_request = True
+            self.set_state(TaskState.GRASP, "grip")
+        request = SetSuction(True) if self.phase == "grip" else None
+        return TaskStep(command=step.velocity, request=request)
+
     def _motion(self, inputs: TaskInputs) -> TaskStep:
         if (self.state, self.phase) == (TaskState.PLACE, "switch"):
-            return _zero(request=SwitchMarker(self.settings.place_marker_id))
+            return _zero(request=SwitchTarget(fixture=True))
+        if self.state == TaskState.GRASP and self.phase in ("descend", "grip") and self.approach is not None:
+            return self._follow(inputs)
         if self.suction_request is not None:
             return _zero(request=SetSuction(self.suction_request))
         if self.target is None:
             return _zero()
-        velocity, reached = self.joint_move(inputs.q, inputs.velocity_limits)
+        velocity, reached = self.joint_move(inputs.q)
         if reached:
             self.advance(inputs.q)
             return _zero()
@@ -216,7 +245,7 @@ class Task:
             return
         if (self.state, self.phase) == (TaskState.PLACE, "switch"):
             if not success:
-                self.set_state(TaskState.FAULT, f"the tracker refused marker {request.marker_id}")
+                self.set_state(TaskState.FAULT, "the tracker refused to follow the fixture")
                 return
             self.switched_at = now
             self.begin_place_servo()
@@ -248,34 +277,32 @@ class Task:
         """Quill travel from the servo height to the grasp (m)."""
         return float(self.settings.grasp_offset[2])
 
-    def begin_grasp(self, q: np.ndarray) -> None:
-        """From CONVERGED: the joints that put the tool ``grasp_offset`` (flange frame) away from here."""
-        flange = self.kinematics.forward(q)
-        grasp = flange @ homogeneous(np.eye(3), np.array(self.settings.grasp_offset, dtype=float))
-        yaw = float(np.arctan2(flange[1, 0], flange[0, 0]))
+    def begin_grasp(self, q: np.ndarray, part: PartObservation | None) -> None:
+        """From CONVERGED: start following the part to the grasp pose (FAULT without a view of the part)."""
+        if part is None:
+            self.set_state(TaskState.FAULT, "grasp: the part's pose is not measured")
+            return
+        approach = GraspApproach(self.kinematics, q, part, np.array(self.settings.grasp_offset, dtype=float),
+                                 self.grasp_settings)
+        goal = approach.goal(part.time)
         try:
-            target = self.kinematics.inverse(grasp[:3, 3], yaw, elbow_up=bool(q[1] >= 0.0))
+            self.kinematics.inverse(goal[:3, 3], float(np.arctan2(goal[1, 0], goal[0, 0])), elbow_up=bool(q[1] >= 0.0))
         except UnreachablePoseError as exc:
             self.set_state(TaskState.FAULT, f"grasp unreachable: {exc}")
             return
-        target[3] = q[3] + (target[3] - q[3] + np.pi) % (2 * np.pi) - np.pi
-        self.target = target
+        self.approach = approach
         self.set_state(TaskState.GRASP, "descend")
 
-    def joint_move(self, q: np.ndarray, velocity_limits: np.ndarray) -> tuple[np.ndarray, bool]:
-        """Velocity toward the joint target (scaled into the limits) and whether it is reached."""
+    def joint_move(self, q: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Velocity toward the joint target (scaled into the velocity limits) and whether it is reached."""
         delta = self.target - q
         reached = bool(np.abs(delta).max() < self.settings.move_tolerance)
-        velocity = self.settings.move_gain * delta
-        ratio = np.max(np.abs(velocity) / velocity_limits)
-        return (velocity / ratio if ratio > 1.0 else velocity), reached
+        velocity, _ = JointLimits.from_kinematics(self.kinematics).scale_into_velocity(self.settings.move_gain * delta)
+        return velocity, reached
 
     def advance(self, q: np.ndarray) -> None:
         """The next phase once a joint-space move has reached its target."""
-        if (self.state, self.phase) == (TaskState.GRASP, "descend"):
-            self.suction_request = True
-            self.set_state(TaskState.GRASP, "grip")
-        elif (self.state, self.phase) == (TaskState.GRASP, "lift"):
+        if (self.state, self.phase) == (TaskState.GRASP, "lift"):
             self.target = np.array(self.settings.place_joints, dtype=float)
             self.set_state(TaskState.PLACE, "move")
         elif (self.state, self.phase) == (TaskState.PLACE, "move"):
@@ -292,6 +319,7 @@ class Task:
         """The driver answered a suction request: lift after grip/release (FAULT if nothing was gripped)."""
         self.suction_request = None
         if self.phase == "grip":
+            self.approach = None
             if not held:
                 self.set_state(TaskState.FAULT, "nothing gripped")
                 return

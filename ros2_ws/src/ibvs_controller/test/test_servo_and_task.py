@@ -39,11 +39,14 @@ def test_servo_steps_converge_on_ideal_features(settings):
     assert step.max_point_error_px < 0.5
 
 
-def test_adaptive_gain_is_larger_near_the_goal():
-    settings = ServoSettings(adaptive_gain=True, gain_at_zero=1.5, gain_at_infinity=0.3, gain_slope=0.05)
-    assert settings.gain_for(0.0) == pytest.approx(1.5)
-    assert settings.gain_for(1e4) == pytest.approx(0.3)
-    assert ServoSettings(gain=0.7).gain_for(123.0) == 0.7
+def test_adaptive_gain_has_visps_form_values_and_slope_at_zero():
+    settings = ServoSettings(adaptive_gain=True, gain_at_zero=6.0, gain_at_infinity=2.0, gain_slope=0.3)
+    assert settings.gain_for(0.0) == pytest.approx(6.0)
+    assert settings.gain_for(1e4) == pytest.approx(2.0)
+    h = 1e-4
+    assert (settings.gain_for(h) - settings.gain_for(0.0)) / h == pytest.approx(-0.3, rel=1e-3)
+    assert settings.gain_for(10.0) == pytest.approx(4.0 * np.exp(-0.3 * 10.0 / 4.0) + 2.0)
+    assert ServoSettings(adaptive_gain=False, gain=0.7).gain_for(123.0) == 0.7
 
 
 def test_servo_refuses_missing_features_and_bad_settings():

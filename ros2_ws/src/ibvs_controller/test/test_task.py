@@ -3,10 +3,12 @@ import numpy as np
 import pytest
 
 from ibvs_controller.control_law import JointCommand
+from ibvs_controller.grasp import PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
-from ibvs_controller.task import SetSuction, SwitchMarker, Task, TaskInputs, TaskSettings, TaskState
+from ibvs_controller.task import SetSuction, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
 from scara_description.kinematics import ScaraKinematics
+from scara_description.transforms import homogeneous, rot_z
 
 KIN = ScaraKinematics()
 PLACE_JOINTS = (0.5, 0.5, 0.02, 0.0)
@@ -20,17 +22,22 @@ class World:
 
     def __init__(self, task: Task) -> None:
         self.task, self.q, self.now = task, np.array([0.3, 1.2, 0.02, 0.3]), 10.0
-        self.error_px, self.usable, self.servoed_on = 20.0, True, []
+        self.error_px, self.usable, self.servoed_on, self.servo_velocity = 20.0, True, [], 0.01
+        self.part_start, self.part_velocity = np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2)
+
+    def part(self) -> PartObservation:
+        """The part's exact pose and planar velocity now (it moves at ``part_velocity``)."""
+        return PartObservation(self.now, PartObservation(10.0, self.part_start, self.part_velocity).at(self.now),
+                               self.part_velocity)
 
     def servo(self, setpoint: SetPoint) -> ServoStep:
         self.servoed_on.append(setpoint)
-        command = JointCommand(np.full(4, 0.01), self.error_px, 1.0, 1.0, ())
+        command = JointCommand(np.full(4, self.servo_velocity), self.error_px, 1.0, 1.0, ())
         return ServoStep(command=command, error=np.zeros(16), max_point_error_px=self.error_px,
                          mean_point_error_px=self.error_px, gain=1.0)
 
     def frame(self):
-        inputs = TaskInputs(now=self.now, q=self.q.copy(), features_usable=self.usable, ready=True,
-                            velocity_limits=KIN.velocity_limits)
+        inputs = TaskInputs(now=self.now, q=self.q.copy(), features_usable=self.usable, ready=True, part=self.part())
         step = self.task.step(inputs, self.servo)
         self.q = self.q + step.command * PERIOD
         self.now += PERIOD
@@ -73,16 +80,16 @@ def test_the_whole_task_runs_in_order_with_its_service_requests():
     world.until(lambda s: task.state == TaskState.GRASP)
     start = world.q.copy()
     grip = world.until(lambda s: s.request is not None)
-    assert grip.request == SetSuction(True) and not grip.command.any()
+    assert grip.request == SetSuction(True) and task.status == "GRASP:grip"
     moved = np.linalg.inv(KIN.forward(start)) @ KIN.forward(world.q)
     np.testing.assert_allclose(moved[:3, 3], [0.0, 0.06, 0.05], atol=3e-3)
     assert world.frame().request == SetSuction(True), "the request stays out until it is answered"
     task.answer(SetSuction(True), True, world.now, world.q)
     assert task.status == "GRASP:lift"
     switch = world.until(lambda s: s.request is not None)
-    assert switch.request == SwitchMarker(1) and task.status == "PLACE:switch"
+    assert switch.request == SwitchTarget(fixture=True) and task.status == "PLACE:switch"
     np.testing.assert_allclose(world.q, PLACE_JOINTS, atol=3e-3)
-    task.answer(SwitchMarker(1), True, world.now, world.q)
+    task.answer(SwitchTarget(fixture=True), True, world.now, world.q)
     assert task.status == "PLACE:servo"
     settling = world.frame()
     assert not settling.command.any() and settling.servo is None, "no servo while the tracker settles"
@@ -96,8 +103,8 @@ def test_the_whole_task_runs_in_order_with_its_service_requests():
     world.until(lambda s: task.state == TaskState.IDLE)
     assert task.status == "IDLE:done"
     back = world.frame()
-    assert back.request == SwitchMarker(0), "the tracker is switched back to the part's marker"
-    task.answer(SwitchMarker(0), True, world.now, world.q)
+    assert back.request == SwitchTarget(fixture=False), "the tracker is switched back to the part's marker"
+    task.answer(SwitchTarget(fixture=False), True, world.now, world.q)
     assert world.frame().request is None
     assert task.history == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:lift", "PLACE:move",
                             "PLACE:switch", "PLACE:servo", "PLACE:descend", "PLACE:release", "PLACE:lift", "IDLE:done"]
@@ -127,12 +134,14 @@ def test_convergence_needs_the_error_held_below_the_bound():
 def test_a_refused_marker_switch_a_failed_grip_and_a_missing_place_setpoint_are_faults():
     task = make_task()
     task.state, task.phase = TaskState.PLACE, "switch"
-    task.answer(SwitchMarker(1), False, 0.0, np.zeros(4))
-    assert task.status == "FAULT:the tracker refused marker 1"
+    task.answer(SwitchTarget(fixture=True), False, 0.0, np.zeros(4))
+    assert task.status == "FAULT:the tracker refused to follow the fixture"
     task = make_task()
-    task.begin_grasp(np.array([0.3, 1.2, 0.02, 0.0]))
-    task.advance(task.target)
-    task.answer(SetSuction(True), False, 0.0, task.target)
+    world = World(task)
+    task.enable(True)
+    task.state = TaskState.CONVERGED
+    world.until(lambda s: s.request is not None)
+    task.answer(SetSuction(True), False, world.now, world.q)
     assert task.status == "FAULT:nothing gripped"
     task = make_task()
     task.place_setpoint = None
@@ -141,6 +150,44 @@ def test_a_refused_marker_switch_a_failed_grip_and_a_missing_place_setpoint_are_
         World(task).frame()
     task.on_bad_input()
     assert task.status == "FAULT:bad input"
+
+
+@pytest.mark.parametrize("velocity", [(0.0, 0.0), (0.02, -0.015), (-0.01, 0.02)])
+def test_the_tool_catches_a_moving_part_and_grips_while_following_it(velocity):
+    task = make_task()
+    world = World(task)
+    world.part_velocity = np.array(velocity)
+    task.enable(True)
+    task.state = TaskState.CONVERGED
+    start = world.q.copy()
+    goal_on_part = np.linalg.inv(homogeneous(rot_z(world.part_start[3]), world.part_start[:3])) @ \
+        KIN.forward(start) @ homogeneous(np.eye(3), np.array([0.0, 0.06, 0.05]))
+    began = world.now
+    grip = world.until(lambda s: s.request is not None, frames=120)
+    assert grip.request == SetSuction(True) and world.now - began < 1.5
+    part = world.part().pose
+    on_part = np.linalg.inv(homogeneous(rot_z(part[3]), part[:3])) @ KIN.forward(world.q)
+    np.testing.assert_allclose(on_part[:3, 3], goal_on_part[:3, 3], atol=2e-3)
+    for _ in range(5):
+        following = world.frame()
+        assert following.request == SetSuction(True)
+        assert np.linalg.norm(following.command[[0, 1, 3]]) > 0.0 or not np.any(velocity)
+
+
+def test_commands_start_and_stop_within_the_acceleration_limits():
+    task = make_task()
+    world = World(task)
+    world.servo_velocity = 1.0
+    task.enable(True)
+    previous = np.zeros(4)
+    for _ in range(10):
+        step = world.frame()
+        assert np.all(np.abs(step.command - previous) <= KIN.acceleration_limits * PERIOD + 1e-12)
+        previous = step.command
+    task.on_bad_input()
+    braking = world.frame()
+    assert braking.acceleration_limited and braking.command.any()
+    assert np.all(np.abs(braking.command - previous) <= KIN.acceleration_limits * PERIOD + 1e-12)
 
 
 def test_an_unreachable_grasp_is_a_fault_and_disable_stops_everything():

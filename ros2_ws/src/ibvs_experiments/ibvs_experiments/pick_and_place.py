@@ -157,10 +157,11 @@ class Monitor:
         self.step_velocities: list[list[float]] = []
         self.pixels_by_stamp: dict[float, np.ndarray] = {}
         self.predictor_status: list[dict[str, str]] = []
+        self.target_poses: dict[float, tuple[float, float, float]] = {}
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
         node.create_subscription(String, "/ibvs/status", self._on_status, 50)
         node.create_subscription(JointState, "/joint_states", self._on_joints, 50)
-        node.create_subscription(PoseStamped, "/sim/target_pose", lambda m: setattr(self, "target_pose", m), 10)
+        node.create_subscription(PoseStamped, "/sim/target_pose", self._on_target_pose, 10)
         node.create_subscription(DiagnosticArray, "/ibvs/step", self._on_step, 10)
         node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
         node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, 50)
@@ -171,6 +172,27 @@ class Monitor:
             self.status.append((self.sim_time, msg.data))
             if msg.data == "CONVERGED":
                 self.converged_step = dict(self.last_step)
+
+    def _on_target_pose(self, msg) -> None:
+        self.target_pose = msg
+        p = msg.pose.position
+        self.target_poses[stamp_to_seconds(msg.header.stamp)] = (p.x, p.y, yaw_of(msg))
+
+    def grasp_misalignment(self, stamp: float) -> tuple[float, float] | None:
+        """Ground truth at ``stamp``: the planar distance (mm) between the suction tool's tip (forward kinematics of
+        the joints then) and the part's centre (its pose in the last frame at or before then), and the tool's
+        yaw relative to the part's (deg; the set-points align the flange's x axis with the part's)."""
+        from scara_description.urdf import TOOL_LENGTH
+
+        earlier = [t for t in self.target_poses if t <= stamp + 1e-9]
+        q = self.joints_at(stamp)
+        if not earlier or not np.isfinite(q).all():
+            return None
+        x, y, yaw = self.target_poses[max(earlier)]
+        flange = ScaraKinematics().forward(q)
+        tip = flange @ np.array([0.0, 0.0, TOOL_LENGTH, 1.0])
+        relative_yaw = (math.atan2(flange[1, 0], flange[0, 0]) - yaw + math.pi) % (2.0 * math.pi) - math.pi
+        return 1e3 * math.hypot(tip[0] - x, tip[1] - y), math.degrees(relative_yaw)
 
     def _on_joints(self, msg) -> None:
         self.sim_time = stamp_to_seconds(msg.header.stamp)
@@ -356,13 +378,18 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     wait_until(node, done, args.wall_timeout)
     settle = monitor.sim_time
     wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
-    converged_at = monitor.time_of("CONVERGED")
+    converged_at, gripped_at, held_at = (monitor.time_of(s) for s in ("CONVERGED", "GRASP:grip", "GRASP:lift"))
     report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
                "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
+               "grasp_time_s": None if held_at is None else held_at - enabled_at,
+               "grasp_misalignment_mm": None, "grasp_yaw_misalignment_deg": None,
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
                "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
+    misalignment = None if gripped_at is None else monitor.grasp_misalignment(gripped_at)
+    if misalignment is not None:
+        report["grasp_misalignment_mm"], report["grasp_yaw_misalignment_deg"] = misalignment
     steps = np.array(monitor.steps).reshape(-1, 4)
     report["series"] = {"t": (steps[:, 0] - enabled_at).round(4).tolist(),
                         "max_point_error_px": steps[:, 1].round(3).tolist(),
@@ -518,6 +545,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
           f"on the fixture's marker {report['place_final_error_px']:.3f} px"
           if convergence is not None else "  did not converge")
+    if report.get("grasp_time_s") is not None:
+        misalignment = report.get("grasp_misalignment_mm")
+        yaw = report.get("grasp_yaw_misalignment_deg")
+        print(f"  part held {report['grasp_time_s']:.2f} s (sim) after enable; tool-to-part misalignment at the grip "
+              f"{'n/a' if misalignment is None else f'{misalignment:.2f} mm, {yaw:.2f} deg'}")
     if not report.get("placement_checked", True):
         print("  placement not checked: the camera twin has no gripper (the part stays where it was)")
     elif "placement_error_mm" in report:

@@ -44,17 +44,36 @@ class UnreachablePoseError(IbvsInputError):
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Position box and velocity magnitudes of each joint."""
+    """Position box, velocity and acceleration magnitudes of each joint."""
 
     names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
     velocity: np.ndarray
+    acceleration: np.ndarray
 
     @classmethod
     def from_kinematics(cls, kinematics: ScaraKinematics) -> JointLimits:
         """The limits stored with a robot model."""
-        return cls(kinematics.joint_names, kinematics.lower, kinematics.upper, kinematics.velocity_limits)
+        return cls(kinematics.joint_names, kinematics.lower, kinematics.upper, kinematics.velocity_limits,
+                   kinematics.acceleration_limits)
+
+    def scale_into_velocity(self, velocity: np.ndarray) -> tuple[np.ndarray, float]:
+        """``velocity`` scaled by one factor (direction kept) so that no joint exceeds its velocity limit;
+        returns the scaled vector and the factor (1 when inside)."""
+        ratio = float(np.max(np.abs(velocity) / self.velocity))
+        return (velocity / ratio, 1.0 / ratio) if ratio > 1.0 else (velocity, 1.0)
+
+    def limit_acceleration(self, velocity: np.ndarray, previous: np.ndarray,
+                           period: float) -> tuple[np.ndarray, bool]:
+        """The velocity reachable from ``previous`` within ``period`` s: the change is scaled by one factor
+        (its direction kept) so that no joint accelerates beyond its limit. Returns it and whether it was
+        limited."""
+        change = np.asarray(velocity, dtype=float) - previous
+        ratio = float(np.max(np.abs(change) / (self.acceleration * period)))
+        if ratio <= 1.0:
+            return np.asarray(velocity, dtype=float), False
+        return previous + change / ratio, True
 
     def velocity_bounds_for_positions(self, q: np.ndarray, period: float) -> tuple[np.ndarray, np.ndarray]:
         """The joint-velocity box that keeps every joint inside its position limits for ``period`` s.
@@ -72,7 +91,9 @@ class ScaraKinematics:
 
     Defaults: arms 0.225 m and 0.175 m, J1 +-132 deg, J2 +-145 deg, quill stroke 0.15 m, J4 +-360 deg.
     ``flange_height`` is the flange's height above the base frame with the quill fully up. Velocity limits
-    are conservative lab defaults (rad/s, m/s) and are meant to be configured per robot.
+    are conservative lab defaults (rad/s, m/s), acceleration limits those of a lab SCARA of this class with a
+    few hundred grams on the tool (rad/s^2, m/s^2: full speed in 0.125-0.25 s); both are the reference
+    firmware's (``firmware/include/scara_config.h``) and are meant to be configured per robot.
     """
 
     link1_length: float = 0.225
@@ -84,14 +105,16 @@ class ScaraKinematics:
     upper: np.ndarray = field(default_factory=lambda: np.array(
         [np.deg2rad(132.0), np.deg2rad(145.0), 0.15, np.deg2rad(360.0)]))
     velocity_limits: np.ndarray = field(default_factory=lambda: np.array([1.5, 2.0, 0.25, 3.0]))
+    acceleration_limits: np.ndarray = field(default_factory=lambda: np.array([6.0, 8.0, 2.0, 12.0]))
 
     def __post_init__(self) -> None:
-        for name in ("lower", "upper", "velocity_limits"):
+        for name in ("lower", "upper", "velocity_limits", "acceleration_limits"):
             object.__setattr__(self, name, as_finite_array(name, getattr(self, name), (4,)))
         if np.any(self.lower >= self.upper):
             raise IbvsInputError(f"joint lower limits {self.lower} must be below upper limits {self.upper}")
-        if np.any(self.velocity_limits <= 0.0):
-            raise IbvsInputError(f"velocity limits must be positive, got {self.velocity_limits}")
+        if np.any(self.velocity_limits <= 0.0) or np.any(self.acceleration_limits <= 0.0):
+            raise IbvsInputError(f"velocity and acceleration limits must be positive, got {self.velocity_limits}, "
+                                 f"{self.acceleration_limits}")
         if self.link1_length <= 0.0 or self.link2_length <= 0.0:
             raise IbvsInputError("link lengths must be positive")
 

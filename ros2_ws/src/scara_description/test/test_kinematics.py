@@ -1,10 +1,13 @@
 """SCARA forward kinematics, geometric Jacobian (against finite differences) and inverse kinematics."""
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
-from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, UnreachablePoseError
+from scara_description.kinematics import InvalidJointStateError, JointLimits, ScaraKinematics, UnreachablePoseError
 from scara_description.transforms import vee
 
 KIN = ScaraKinematics()
@@ -20,6 +23,25 @@ def test_published_dimensions_and_limits():
     np.testing.assert_allclose(np.rad2deg(KIN.upper[[0, 1, 3]]), [132.0, 145.0, 360.0])
     assert KIN.upper[2] - KIN.lower[2] == pytest.approx(0.15)
     np.testing.assert_allclose(KIN.forward(np.zeros(4))[:3, 3], [0.4, 0.0, KIN.flange_height])
+
+
+def test_velocity_and_acceleration_limits_are_the_reference_firmwares():
+    header = (Path(__file__).resolve().parents[4] / "firmware" / "include" / "scara_config.h").read_text()
+    for name, limits in (("SCARA_VELOCITY_LIMIT", KIN.velocity_limits), ("SCARA_ACCELERATION_LIMIT",
+                                                                           KIN.acceleration_limits)):
+        values = re.search(rf"#define {name} {{([^}}]*)}}", header).group(1)
+        np.testing.assert_allclose([float(v.strip().rstrip("f")) for v in values.split(",")], limits)
+
+
+def test_acceleration_limiting_keeps_the_direction_of_the_change():
+    limits = JointLimits.from_kinematics(KIN)
+    previous = np.array([0.5, 0.0, 0.0, -1.0])
+    wanted = np.array([-1.0, 1.5, 0.2, 2.0])
+    reached, limited = limits.limit_acceleration(wanted, previous, 0.01)
+    assert limited
+    assert np.max(np.abs(reached - previous) / (KIN.acceleration_limits * 0.01)) == pytest.approx(1.0)
+    np.testing.assert_allclose(np.cross((reached - previous)[:3], (wanted - previous)[:3]), 0.0, atol=1e-12)
+    assert limits.limit_acceleration(previous + 1e-4, previous, 0.01) == (pytest.approx(previous + 1e-4), False)
 
 
 def test_flange_points_down_and_quill_lowers_it():

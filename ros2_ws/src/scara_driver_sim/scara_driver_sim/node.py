@@ -31,11 +31,11 @@ from std_srvs.srv import SetBool, Trigger
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.image_conversion import to_image_msg
 from ibvs_common.node_runner import run_node
-from ibvs_common.parameters import declare
+from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.paths import package_share
 from ibvs_common.stamps import seconds_to_stamp, stamp_to_seconds
 from ibvs_core.errors import IbvsInputError
-from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
+from scara_description.kinematics import InvalidJointStateError, reorder_joint_state
 from scara_description.transforms import quaternion_from_matrix
 from scara_driver_sim.commands import DriverCommands, declare_safety_gate
 from scara_driver_sim.safety import CommandRejected
@@ -63,7 +63,7 @@ class ScaraDriverNode(DriverCommands, Node):
 
     def __init__(self) -> None:
         super().__init__("scara_driver")
-        self.kinematics = ScaraKinematics()
+        self.kinematics = declare_kinematics(self)
         backend = declare(self, "backend", "pybullet", "robot backend", choices=("pybullet", "serial"),
                           read_only=True)
         if backend != "pybullet":
@@ -369,6 +369,7 @@ class ScaraDriverNode(DriverCommands, Node):
             "real_time_factor": f"{self._rtf:.3f}", "frames": self._frames, "estop": self.gate.estopped,
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
+            "acceleration_violations": c.acceleration_violations,
             "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
             "suction_holding_part": self.world.suction_on})
 

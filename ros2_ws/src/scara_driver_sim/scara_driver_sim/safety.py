@@ -1,9 +1,11 @@
 """The driver's safety layer, the same for every backend (PyBullet or serial hardware).
 
 Every command passes :meth:`SafetyGate.submit` (validated or rejected with a reason, never half-used);
-what the backend executes each period comes from :meth:`SafetyGate.output`: zero when e-stopped or when
-the watchdog has expired, otherwise the last command scaled into the velocity limits (direction kept) and
-clipped so that no joint can cross a position limit within the period (a joint at a limit only moves back).
+what the backend executes each period comes from :meth:`SafetyGate.output`: zero at once when e-stopped;
+otherwise the last command (zero once the watchdog has expired) scaled into the velocity limits (direction
+kept), reached from the previous output within the acceleration limits (a controlled stop after a watchdog
+trip), and clipped so that no joint can cross a position limit within the period (a joint at a limit only
+moves back).
 """
 from __future__ import annotations
 
@@ -15,6 +17,8 @@ import numpy as np
 
 from ibvs_core.errors import IbvsInputError
 from scara_description.kinematics import JointLimits
+
+ACCELERATION_TOLERANCE = 1.05
 
 
 class CommandRejected(IbvsInputError):
@@ -59,13 +63,17 @@ class SafetyCounters:
     rejected: int = 0
     watchdog_trips: int = 0
     velocity_clamps: int = 0
+    acceleration_violations: int = 0
     position_clamps: int = 0
     last_rejection: str = ""
 
 
 @dataclass
 class SafetyGate:
-    """Watchdog, e-stop latch, velocity and position limits between commands and a backend.
+    """Watchdog, e-stop latch, velocity, acceleration and position limits between commands and a backend.
+
+    A command that changes faster than the acceleration limits allow since the previous one is applied
+    (ramped) and counted in ``acceleration_violations``.
 
     Times are seconds on whatever clock the caller uses for the watchdog (steady clock in realtime mode,
     sim time in lockstep mode); ``max_command_age`` rejects commands whose stamp is that far from the
@@ -80,6 +88,7 @@ class SafetyGate:
     def __post_init__(self) -> None:
         self._lock = threading.Lock()
         self._command = np.zeros(len(self.limits.names))
+        self._output = np.zeros(len(self.limits.names))
         self._received_at: float | None = None
         self._estopped = False
         self._watchdog_tripped = False
@@ -94,6 +103,7 @@ class SafetyGate:
         with self._lock:
             self._estopped = True
             self._command = np.zeros_like(self._command)
+            self._output = np.zeros_like(self._command)
 
     def release_estop(self) -> None:
         """Release the latch; motion resumes only with a new command."""
@@ -129,6 +139,10 @@ class SafetyGate:
             self.counters.accepted += 1
             if self._estopped:
                 return
+            if self._received_at is not None and now > self._received_at:
+                change = np.abs(np.asarray(velocities, dtype=float) - self._command)
+                if np.any(change > ACCELERATION_TOLERANCE * self.limits.acceleration * (now - self._received_at)):
+                    self.counters.acceleration_violations += 1
             self._command = np.array(velocities, dtype=float)
             self._received_at = now
             self._watchdog_tripped = False
@@ -136,23 +150,26 @@ class SafetyGate:
     def output(self, q: np.ndarray, now: float, period: float) -> np.ndarray:
         """The velocity the backend must execute for the next ``period`` s at joint positions ``q``."""
         with self._lock:
-            if self._estopped or self._received_at is None:
+            if self._estopped:
                 return np.zeros_like(self._command)
-            if now - self._received_at > self.watchdog_timeout:
+            command = np.zeros_like(self._command) if self._received_at is None else self._command.copy()
+            if self._received_at is not None and now - self._received_at > self.watchdog_timeout:
                 if not self._watchdog_tripped:
                     self._watchdog_tripped = True
                     self.counters.watchdog_trips += 1
-                return np.zeros_like(self._command)
-            command = self._command.copy()
-        ratio = np.max(np.abs(command) / self.limits.velocity)
-        if ratio > 1.0:
-            command /= ratio
+                command = np.zeros_like(self._command)
+            previous = self._output
+        command, scale = self.limits.scale_into_velocity(command)
+        if scale < 1.0:
             self.counters.velocity_clamps += 1
+        command, _ = self.limits.limit_acceleration(command, previous, period)
         lower, upper = self.limits.velocity_bounds_for_positions(np.asarray(q, dtype=float), period)
         clipped = np.clip(command, lower, upper)
         if np.any(clipped != command):
             self.counters.position_clamps += 1
-        return clipped
+        with self._lock:
+            self._output = np.zeros_like(clipped) if self._estopped else clipped
+        return self._output.copy()
 
     @property
     def watchdog_tripped(self) -> bool:

@@ -18,9 +18,8 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.parameters import declare
+from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.stamps import stamp_to_seconds
-from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim import protocol as p
 from scara_driver_sim.commands import DriverCommands, declare_safety_gate
 from scara_driver_sim.safety import CommandRejected
@@ -32,7 +31,7 @@ class SerialDriverNode(DriverCommands, Node):
 
     def __init__(self) -> None:
         super().__init__("scara_driver")
-        self.kinematics = ScaraKinematics()
+        self.kinematics = declare_kinematics(self)
         declare(self, "backend", "serial", "robot backend", choices=("pybullet", "serial"), read_only=True)
         self.bridge = SerialBridge(
             port=declare(self, "port", "/dev/ttyUSB0", "serial device of the robot controller", read_only=True),
@@ -103,6 +102,7 @@ class SerialDriverNode(DriverCommands, Node):
             "dropped_bytes": stats.dropped_bytes, "frames": stats.frames, "sent_commands": c.sent_commands,
             "last_error": c.last_error, "estop": self.gate.estopped, "commands_accepted": g.accepted,
             "commands_rejected": g.rejected, "watchdog_trips": g.watchdog_trips, "velocity_clamps": g.velocity_clamps,
+            "acceleration_violations": g.acceleration_violations,
             "position_clamps": g.position_clamps,
             "firmware_flags": "n/a" if latest is None else f"0x{latest.flags:02x}"})
 

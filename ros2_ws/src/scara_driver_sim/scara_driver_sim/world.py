@@ -210,7 +210,7 @@ class SimWorld:
                    quaternion_from_matrix(pose[:3, :3]))
         x, y, yaw = self.scenario.fixture
         rotation = rot_z(yaw)
-        half = PLATE_SIZE / 2 + 0.006
+        half = (PLATE_SIZE / 2 if self.scenario.part == "aruco" else DISC_RADIUS) + 0.006
         for sx, sy, hx, hy in ((1, 0, 0.003, half), (-1, 0, 0.003, half), (0, 1, half, 0.003), (0, -1, half, 0.003)):
             offset = rotation @ np.array([sx * half, sy * half, 0.0])
             body = self._box([hx, hy, 0.004], [0.15, 0.25, 0.6, 1.0], position=(x + offset[0], y + offset[1], 0.004))

@@ -1,4 +1,4 @@
-"""The driver's safety layer: validation, watchdog, e-stop latch, velocity and position limits."""
+"""The driver's safety layer: validation, watchdog, e-stop latch, velocity, acceleration and position limits."""
 import numpy as np
 import pytest
 
@@ -6,12 +6,45 @@ from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_driver_sim.safety import CommandRejected, SafetyGate, velocities_from_array, velocities_from_named
 
 KIN = ScaraKinematics()
+STIFF = ScaraKinematics(acceleration_limits=np.full(4, 1e9))
 NAMES = KIN.joint_names
 MID = 0.5 * (KIN.lower + KIN.upper)
 
 
-def gate(**kwargs):
-    return SafetyGate(JointLimits.from_kinematics(KIN), **kwargs)
+def gate(kinematics=STIFF, **kwargs):
+    """A gate whose acceleration limits are out of the way (the other limits' tests), unless told."""
+    return SafetyGate(JointLimits.from_kinematics(kinematics), **kwargs)
+
+
+def test_the_output_ramps_within_the_acceleration_limits_and_a_jump_is_counted():
+    g = gate(KIN)
+    wanted = np.array([1.0, -1.0, 0.1, 2.0])
+    g.submit(np.zeros(4), now=0.0)
+    g.submit(wanted, now=0.01)
+    assert g.counters.acceleration_violations == 1
+    previous, period = np.zeros(4), 1.0 / 240.0
+    for step in range(200):
+        out = g.output(MID, 0.01 + step * period * 0.0, period)
+        assert np.all(np.abs(out - previous) <= KIN.acceleration_limits * period * (1 + 1e-9))
+        change = out - previous
+        if np.any(change):
+            np.testing.assert_allclose(change / np.linalg.norm(change), wanted / np.linalg.norm(wanted), atol=1e-9)
+        previous = out
+    np.testing.assert_allclose(out, wanted)
+    g.submit(wanted + 1e-3, now=0.02)
+    assert g.counters.acceleration_violations == 1
+
+
+def test_a_watchdog_stop_brakes_within_the_acceleration_limits_an_estop_at_once():
+    g = gate(KIN, watchdog_timeout=0.05)
+    g.submit(np.array([0.5, 0.0, 0.0, 0.0]), now=0.0)
+    for _ in range(100):
+        g.output(MID, 0.0, 0.01)
+    assert g.output(MID, 0.0, 0.01)[0] == pytest.approx(0.5)
+    braking = g.output(MID, 0.2, 0.01)[0]
+    assert braking == pytest.approx(0.5 - KIN.acceleration_limits[0] * 0.01)
+    g.estop()
+    assert not np.any(g.output(MID, 0.21, 0.01))
 
 
 def test_named_commands_are_reordered():

@@ -4,3 +4,4 @@ name: conveyor
 part: round_part
 part_start: [0.26, 0.235, 0.4]
 path: {type: conveyor, speed: 0.012, direction: -2.5, length: 0.12}
+fixture_marker: [0.0, -0.07]     # clear of the round part's wider fixture walls

@@ -1,0 +1,159 @@
+"""Catching the part, moving or not: the tool follows the part's (predicted) pose while the quill descends.
+
+At convergence the servo has put the camera rig over the part; the grasp pose is that flange pose moved by
+``grasp_offset`` (flange frame: over the part by the rig's offset, down by the clearance). What is kept is
+that goal *relative to the part* (``part^-1 @ flange @ offset``), so that while the part moves on, the goal
+moves with it: every frame the part's pose on the table is measured from its features (the predicted
+features at the actuation time when the predictor runs) and the camera pose, the goal follows, and the law
+
+    v = v_part + K (goal - flange)      (x, y and yaw; the part's velocity fed forward)
+
+drives the arm while the quill descends, only as far as the tool is already over the part, at a speed from
+which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 a d))``: it never overshoots
+into the part). Once the part
+leaves the view (close to the table the rig's offset takes it out of the images), its pose is dead-reckoned
+from the last measurement and velocity. The SCARA's Jacobian is decoupled: the quill alone moves z, and
+(x, y, yaw) are solved with the other three joints.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ibvs_core.errors import IbvsInputError
+from ibvs_core.features import StereoFeatures
+from scara_description.camera import PinholeCamera
+from scara_description.kinematics import JointLimits, ScaraKinematics
+from scara_description.transforms import homogeneous, invert_transform, rot_z
+
+QUILL = 2
+PLANAR_JOINTS = (0, 1, 3)
+
+
+@dataclass(frozen=True)
+class PartObservation:
+    """The part's pose on the table at ``time`` (base frame: x, y, z in m, yaw in rad) and its planar velocity
+    ``(vx, vy)`` (m/s)."""
+
+    time: float
+    pose: np.ndarray
+    velocity: np.ndarray
+
+    def at(self, t: float) -> np.ndarray:
+        """The pose dead-reckoned to time ``t`` at constant velocity (and constant yaw)."""
+        return self.pose + (t - self.time) * np.array([self.velocity[0], self.velocity[1], 0.0, 0.0])
+
+
+def part_pose(points_camera: np.ndarray, base_t_camera: np.ndarray) -> np.ndarray:
+    """``(x, y, z, yaw)`` of a part from its feature points (N x 3, camera frame, N >= 2): the centroid, and
+    the direction from the first feature to the second on the table plane."""
+    points = points_camera @ base_t_camera[:3, :3].T + base_t_camera[:3, 3]
+    centre = points.mean(axis=0)
+    direction = points[1] - points[0]
+    return np.array([*centre, np.arctan2(direction[1], direction[0])])
+
+
+def part_velocity(features: StereoFeatures, velocity_left: np.ndarray, camera: PinholeCamera,
+                  base_t_camera: np.ndarray) -> np.ndarray:
+    """The planar velocity ``(vx, vy)`` (base frame) of the part's centroid from its features' target-motion
+    image velocity (px/s, left image): for a point moving parallel to the image plane (the camera looks down
+    at the table) ``dX = du Z / fx`` and ``dY = dv Z / fy``; the centroid moves with the mean of its points."""
+    depth = features.points[:, 2]
+    camera_velocity = np.column_stack([velocity_left[:, 0] * depth / camera.fx, velocity_left[:, 1] * depth / camera.fy,
+                                       np.zeros(len(depth))])
+    return (camera_velocity @ base_t_camera[:3, :3].T)[:, :2].mean(axis=0)
+
+
+def observe_part(t: float, features: StereoFeatures, base_t_camera: np.ndarray, camera: PinholeCamera,
+                 velocity_left: np.ndarray | None = None) -> PartObservation | None:
+    """The part's observation from a frame's (or the predictor's) features; ``None`` unless all are matched.
+    Without ``velocity_left`` (no predictor) the velocity is taken as zero."""
+    if len(features.ids) < 2 or not features.valid.all():
+        return None
+    velocity = np.zeros(2) if velocity_left is None else part_velocity(features, velocity_left, camera, base_t_camera)
+    return PartObservation(t, part_pose(features.points, base_t_camera), velocity)
+
+
+def _pose_matrix(pose: np.ndarray) -> np.ndarray:
+    return homogeneous(rot_z(pose[3]), pose[:3])
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+@dataclass(frozen=True)
+class GraspSettings:
+    """Gains and tolerances of the approach."""
+
+    gain: float = 6.0
+    descent_gain: float = 8.0
+    braking: float = 0.8
+    descend_within: float = 0.04
+    position_tolerance: float = 0.001
+    height_tolerance: float = 0.002
+    yaw_tolerance: float = 0.006
+    yaw_blend: float = 0.1
+
+
+@dataclass(frozen=True)
+class GraspStep:
+    """The joint velocity of one approach step and whether the tool has reached the grasp pose."""
+
+    velocity: np.ndarray
+    position_error: float
+    reached: bool
+
+
+class GraspApproach:
+    """The goal flange pose relative to the part, and the law that follows it (see the module's text)."""
+
+    def __init__(self, kinematics: ScaraKinematics, q: np.ndarray, part: PartObservation,
+                 grasp_offset: np.ndarray, settings: GraspSettings | None = None) -> None:
+        self.kinematics = kinematics
+        self.settings = settings or GraspSettings()
+        self.limits = JointLimits.from_kinematics(kinematics)
+        goal = kinematics.forward(q) @ homogeneous(np.eye(3), np.asarray(grasp_offset, dtype=float))
+        self.part_to_goal = invert_transform(_pose_matrix(part.pose)) @ goal
+        self.part = part
+
+    def observe(self, part: PartObservation) -> None:
+        """A new measurement of the part (the estimate is dead-reckoned until the next). Position and velocity
+        are taken as measured; the yaw, measured from two features and biased by a few degrees as the part moves
+        to the image's edge, only nudges the estimate (by ``yaw_blend``); no yaw rate is estimated from it (one
+        estimated from those biased yaws, dead-reckoned while the part is out of view, turned the tool by 4 deg)."""
+        if part.time <= self.part.time:
+            return
+        pose = part.pose.copy()
+        pose[3] = self.part.pose[3] + self.settings.yaw_blend * _wrap(part.pose[3] - self.part.pose[3])
+        self.part = PartObservation(part.time, pose, part.velocity)
+
+    def goal(self, t: float) -> np.ndarray:
+        """The goal flange pose (4x4, base frame) at time ``t``."""
+        return _pose_matrix(self.part.at(t)) @ self.part_to_goal
+
+    def step(self, t: float, q: np.ndarray) -> GraspStep:
+        """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``."""
+        s = self.settings
+        goal = self.goal(t)
+        flange = self.kinematics.forward(q)
+        planar_error = goal[:2, 3] - flange[:2, 3]
+        yaw_error = _wrap(np.arctan2(goal[1, 0], goal[0, 0]) - np.arctan2(flange[1, 0], flange[0, 0]))
+        distance = float(np.linalg.norm(planar_error))
+        twist = np.array([*self.part.velocity, 0.0]) + s.gain * np.array([*planar_error, yaw_error])
+        jacobian = self.kinematics.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]
+        if abs(np.linalg.det(jacobian)) < 1e-9:
+            raise IbvsInputError("the arm is singular (elbow straight): cannot follow the part")
+        velocity = np.zeros(4)
+        velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
+        allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
+        travel = allowed * (flange[2, 3] - goal[2, 3])
+        velocity, _ = self.limits.scale_into_velocity(velocity)
+        velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], s.descent_gain * abs(travel),
+                                                np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))
+        height_error = abs(flange[2, 3] - goal[2, 3])
+        reached = distance < s.position_tolerance and height_error < s.height_tolerance and \
+            abs(yaw_error) < s.yaw_tolerance
+        return GraspStep(velocity=velocity, position_error=distance, reached=reached)
+
