@@ -80,6 +80,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                   "-p", "enabled:=false", "-p", f"feedforward:={str(feedforward(args)).lower()}",
                   "-p", f"enable_at_s:={ENABLE_AT_S if reproducible(args) else -1.0}",
                   "-p", f"integral_gain:={args.integral_gain}"]
+    if args.gain is not None:
+        controller += ["-p", "adaptive_gain:=false", "-p", f"gain:={args.gain}"]
     spec = load_scenario(scenario)
     target = spec.part
     rig = ("-p", f"rig_baseline:={spec.camera.baseline}", "-p", f"rig_verge_angle:={spec.camera.verge_angle}")
@@ -308,6 +310,7 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "faults": args.fault or [], "fault_window_s": [args.fault_start, args.fault_duration],
                     "estimator": args.estimator, "firmware": args.firmware if args.backend == "serial" else None,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
+                    "gain_setting": "adaptive" if args.gain is None else args.gain,
                     "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
     firmware = None
@@ -495,6 +498,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-feedforward", dest="feedforward", action="store_false",
                         help="do not servo on the prediction (the estimator still runs)")
     parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
+    parser.add_argument("--gain", type=float, default=None,
+                        help="a constant lambda (1/s) instead of the adaptive gain (the old default was 0.8)")
     parser.add_argument("--duration", type=float, default=15.0, help="track: sim seconds of servoing")
     parser.add_argument("--converge-px", type=float, default=1.5, help="track: convergence threshold (px)")
     parser.add_argument("--backend", choices=("pybullet", "serial"), default="pybullet",

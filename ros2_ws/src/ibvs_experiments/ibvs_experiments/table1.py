@@ -4,7 +4,8 @@ Cases (``--case``): ``mono`` (the paper's monocular IBVS: "the image interaction
 L is evaluated once, at the desired features with the set-point's depth), ``mono_known_depth`` (an extra
 row: L at the current features with the set-point's depth, a bound the paper's mono cannot reach),
 ``stereo`` (stereo IBVS), ``stereo_kf``, ``stereo_ekf``, ``stereo_rls`` (stereo IBVS with the target
-predictor's estimator and the Eq. 30 feed-forward). Scenarios (``--scenario`` names of ``scara_driver_sim/config/scenarios`` or
+predictor's estimator and the Eq. 30 feed-forward), ``stereo_ca`` (an extra row: the constant-acceleration
+Kalman filter). Scenarios (``--scenario`` names of ``scara_driver_sim/config/scenarios`` or
 ``--scenario-file`` paths): by default the static grasp and the part on a line, on a curve, on a
 figure-eight and on a conveyor. Each (case, scenario, seed) is one ``ibvs_pick_place --task track`` trial
 of ``--duration`` sim seconds; the seed sets the scenario's seed (image noise, random walks) and, the
@@ -46,10 +47,11 @@ from scara_driver_sim.scenario import load_scenario
 
 CASES = {"mono": ("mono", "none", "desired"), "mono_known_depth": ("mono", "none", "current"),
          "stereo": ("stereo", "none", "current"), "stereo_kf": ("stereo", "kf", "current"),
-         "stereo_ekf": ("stereo", "ekf", "current"), "stereo_rls": ("stereo", "rls", "current")}
+         "stereo_ekf": ("stereo", "ekf", "current"), "stereo_rls": ("stereo", "rls", "current"),
+         "stereo_ca": ("stereo", "ca", "current")}
 CASE_LABELS = {"mono": "Monocular IBVS", "mono_known_depth": "mono with known depth (extra)",
                "stereo": "stereo IBVS", "stereo_kf": "stereo IBVS + KF", "stereo_ekf": "stereo IBVS + EKF",
-               "stereo_rls": "stereo IBVS + RLS"}
+               "stereo_rls": "stereo IBVS + RLS", "stereo_ca": "stereo IBVS + CA (extra)"}
 DEFAULT_SCENARIOS = ("static_aruco", "linear", "circular", "figure_eight", "conveyor")
 DEFAULT_VERGED_SCENARIOS = ("static_aruco", "circular")
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
@@ -105,10 +107,10 @@ def run_one(case: str, scenario: Path, seed: int, verge_angle: float | None, arg
         argv += ["--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]
     report = run_trial(build_parser().parse_args(argv))
     write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
-    return run_summary(case, scenario.stem, seed, out, args.converge_px)
+    return run_summary(case, scenario.stem, seed, out, args.converge_px, args.tracking_bound_px)
 
 
-def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: float) -> dict:
+def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: float, tracking_bound_px: float) -> dict:
     """The figures of the trial in ``out`` (its report.json), recomputed from its series."""
     report = json.loads((out / "report.json").read_text())
     seeded = yaml.safe_load((out / f"{scenario}.yaml").read_text()) or {}
@@ -120,9 +122,12 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
     finite = np.flatnonzero(np.isfinite(twist).all(axis=1))
     twist = twist[finite[:1]] if finite.size else twist[:1]
     converged = figures["convergence_time_s"] is not None
+    rms = figures.get("tracking_rms_px")
+    tracked = rms is None or rms <= tracking_bound_px
     return {"case": case, "scenario": scenario, "seed": seed, "verge_angle": verge_angle, **figures,
-            "success": bool(converged and report.get("joint_limit_violations") == 0 and not report.get("dead_nodes")
-                            and not str(report.get("final_state", "")).startswith("FAULT")),
+            "success": bool(converged and tracked and report.get("joint_limit_violations") == 0
+                            and not report.get("dead_nodes") and not str(report.get("final_state", "")).startswith("FAULT")),
+            "tracking_bound_px": tracking_bound_px,
             "initial_camera_linear_speed_m_s": float(np.linalg.norm(twist[0, :3])),
             "initial_camera_angular_speed_rad_s": float(np.linalg.norm(twist[0, 3:])),
             "joint_limit_violations": report.get("joint_limit_violations"),
@@ -158,7 +163,8 @@ def markdown_report(all_runs: list[dict], args: argparse.Namespace, wall_time: f
              "Each cell: the median over the seeds, then (min-max).", "",
              "Convergence: first time after which the max point error stays in the band max(converge_px, "
              f"1.2 x p95 of its final third), converge_px = {args.converge_px}; tracking error: RMS of the mean "
-             "point error after convergence (moving scenarios). Speeds: the camera twist of the first command.", "",
+             "point error after convergence (moving scenarios); a trial succeeds if it converged, tracked within "
+             f"{args.tracking_bound_px} px RMS and left no joint limit. Speeds: the camera twist of the first command.", "",
              "| IBVS case | convergence, static (s) | convergence, moving (s) | tracking RMS, moving (px) | "
              "tracking max, moving (px) | angular speed t=0 (deg/s) | linear speed t=0 (mm/s) | "
              "joint-limit violations | success | paper: conv. (s) / track (px) |",
@@ -271,7 +277,7 @@ def plot_scenario(scenario: str, runs: list[dict], path: Path) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(prog="ibvs_table1", description=__doc__.splitlines()[0])
-    parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all five")
+    parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all of them")
     parser.add_argument("--scenario", action="append", help="shipped scenario name (repeatable)")
     parser.add_argument("--scenario-file", action="append", type=Path, help="your own scenario YAML (repeatable)")
     parser.add_argument("--seed", action="append", type=int, help="repeatable; default: 0 1 2 3 4")
@@ -280,6 +286,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help=f"image noise (grey levels); default {SHIPPED_NOISE_STD} on shipped scenarios, a "
                              "scenario file's own")
     parser.add_argument("--converge-px", type=float, default=1.5)
+    parser.add_argument("--tracking-bound-px", type=float, default=3.0,
+                        help="a moving-scenario trial succeeds only if its tracking RMS is at most this (px)")
     parser.add_argument("--full-size", dest="small", action="store_false", help="640x480 images (slower)")
     parser.add_argument("--verge-angle", type=float, default=0.1,
                         help="toe-in of the verged table's rig (rad); 0: no verged table")
@@ -313,7 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         folder = args.out / "runs" / (f"{scenario.stem}_{case}_s{seed}" + ("" if verge is None else f"_verged{verge:g}"))
         done = (folder / "report.json").is_file() and (args.report_only or args.resume)
         try:
-            run = run_summary(case, scenario.stem, seed, folder, args.converge_px) if done else \
+            run = run_summary(case, scenario.stem, seed, folder, args.converge_px, args.tracking_bound_px) if done else \
                 run_one(case, scenario, seed, verge, args, folder)
         except Exception as exc:  # one broken trial is reported, the benchmark goes on
             run = {"case": case, "scenario": scenario.stem, "seed": seed, "verge_angle": verge or 0.0, "success": False,

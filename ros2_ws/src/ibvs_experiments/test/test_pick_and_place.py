@@ -17,15 +17,28 @@ def run_runner(ros_env, out, *arguments):
     return json.loads((out / "report.json").read_text())
 
 
-def test_stereo_pick_and_place_succeeds_in_lockstep(ros_env, tmp_path):
+def test_stereo_pick_and_place_succeeds_in_lockstep_and_converges_fast(ros_env, tmp_path):
+    """The fast static convergence of the adaptive gain (measured 1.8 s to 1.5 px held 0.3 s; was 5.7 s), with a
+    bound loose enough for a loaded machine (lockstep: the figure does not depend on the load)."""
     report = run_runner(ros_env, tmp_path, "--small", "--renderer", "tiny", "--timeout", "40", "--wall-timeout", "400")
     assert report["success"] and report["final_state"] == "IDLE:done"
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
     assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
+    assert report["convergence_time_s"] < 3.0 and report["grasp_misalignment_mm"] < 1.5
     assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
     states = report["states"]
     assert states.index("SERVOING") < states.index("CONVERGED") < states.index("PLACE:servo")
     assert states[-1] == "IDLE:done"
+
+
+def test_a_moving_round_part_is_caught_on_the_conveyor_and_placed(ros_env, tmp_path):
+    """The paper's task: the round part on the conveyor, EKF prediction with feed-forward; the tool follows the
+    part down, grips it while following, and places it (ground truth: within 2 mm and 2 deg)."""
+    report = run_runner(ros_env, tmp_path, "--scenario", "conveyor", "--estimator", "ekf", "--small", "--renderer",
+                        "tiny", "--timeout", "40", "--wall-timeout", "400")
+    assert report["success"] and report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
+    assert report["grasp_time_s"] < 4.0 and report["grasp_misalignment_mm"] < 2.0
+    assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
 
 
 @pytest.mark.parametrize("firmware, banner", [("emulator", "firmware emulator:"), ("avr", "firmware sim:")])
@@ -44,8 +57,9 @@ def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware(ros_env, 
 
 
 def track(ros_env, tmp_path, estimator):
+    """The paper's constant gain (0.8 1/s), whose lag is large enough to measure."""
     report = run_runner(ros_env, tmp_path / estimator, "--task", "track", "--scenario", "circular", "--small",
-                        "--renderer", "tiny", "--estimator", estimator, "--duration", "10")
+                        "--renderer", "tiny", "--estimator", estimator, "--duration", "10", "--gain", "0.8")
     assert report["joint_limit_violations"] == 0 and report["convergence_time_s"] is not None
     return report
 

@@ -1,4 +1,4 @@
-"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39) and RLS.
+"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39), RLS and CA.
 
 Each estimator tracks one point of the target on the table plane, ``(x, y)`` in metres in the robot's base
 frame, from time-stamped measurements (the triangulated feature mapped through forward kinematics), and
@@ -23,7 +23,7 @@ from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
 
-ESTIMATORS = ("none", "kf", "ekf", "rls")
+ESTIMATORS = ("none", "kf", "ekf", "rls", "ca")
 CHI2_2DOF_997 = 11.62
 
 
@@ -38,6 +38,7 @@ class EstimatorSettings:
     loss_timeout: float = 0.5
     forgetting: float = 0.8
     max_rejections: int = 3
+    jerk_std: float = 0.002
 
 
 @dataclass(frozen=True)
@@ -134,24 +135,35 @@ class NoPrediction(_Base):
 class ConstantVelocityKalman(_Base):
     """Linear Kalman filter, state ``(x, y, vx, vy)``, white-noise acceleration."""
 
+    order = 2
+
     def _reset(self) -> None:
         self._filter = None
 
     def _start(self, t: float, z: np.ndarray) -> None:
-        kf = KalmanFilter(dim_x=4, dim_z=2)
-        kf.x = np.array([[z[0]], [z[1]], [0.0], [0.0]])
-        kf.H = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+        size = 2 * self.order
+        kf = KalmanFilter(dim_x=size, dim_z=2)
+        kf.x = np.zeros((size, 1))
+        kf.x[:2, 0] = z
+        kf.H = np.eye(2, size)
         kf.R = np.eye(2) * self.settings.measurement_std ** 2
-        kf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [0.05 ** 2] * 2)
+        kf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [0.05 ** 2] * 2 + [0.1 ** 2] * (size - 4))
         self._filter = kf
 
+    def _noise_variance(self) -> float:
+        return self.settings.acceleration_std ** 2
+
     def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = dt
-        q1 = Q_discrete_white_noise(dim=2, dt=max(dt, 1e-6), var=self.settings.acceleration_std ** 2)
-        q = np.zeros((4, 4))
-        q[np.ix_([0, 2], [0, 2])] = q1
-        q[np.ix_([1, 3], [1, 3])] = q1
+        """State ``(x, y, vx, vy[, ax, ay])``: each axis a chain of integrators, white noise on the last."""
+        size = 2 * self.order
+        f = np.eye(size)
+        for k in range(1, self.order):
+            f[np.arange(size - 2 * k), np.arange(2 * k, size)] = dt ** k / np.prod(np.arange(1, k + 1))
+        axis = Q_discrete_white_noise(dim=self.order, dt=max(dt, 1e-6), var=self._noise_variance())
+        q = np.zeros((size, size))
+        for offset in (0, 1):
+            index = np.arange(offset, size, 2)
+            q[np.ix_(index, index)] = axis
         return f, q
 
     def _update(self, t: float, z: np.ndarray) -> Update:
@@ -169,10 +181,21 @@ class ConstantVelocityKalman(_Base):
     def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         f, _ = self._transition(t - self.last_time)
         state = (f @ self._filter.x).ravel()
-        return state[:2], state[2:]
+        return state[:2], state[2:4]
 
     def _position_variance(self) -> float:
         return 0.5 * float(np.trace(self._filter.P[:2, :2]))
+
+
+class ConstantAccelerationKalman(ConstantVelocityKalman):
+    """Linear Kalman filter, state ``(x, y, vx, vy, ax, ay)``, white-noise jerk (``jerk_std``): it follows arcs,
+    figure-eights and speed changes that a constant-velocity model lags. Its acceleration is fed forward: the
+    position and velocity predicted at the actuation time include it (``v + a h``, ``p + v h + a h^2 / 2``)."""
+
+    order = 3
+
+    def _noise_variance(self) -> float:
+        return self.settings.jerk_std ** 2
 
 
 def ctrv_step(state: np.ndarray, dt: float) -> np.ndarray:
@@ -344,7 +367,7 @@ class RecursiveLeastSquares(_Base):
 def make_estimator(name: str, settings: EstimatorSettings | None = None) -> _Base:
     """The estimator by name (one of ``ESTIMATORS``)."""
     classes = {"none": NoPrediction, "kf": ConstantVelocityKalman, "ekf": CtrvExtendedKalman,
-               "rls": RecursiveLeastSquares}
+               "rls": RecursiveLeastSquares, "ca": ConstantAccelerationKalman}
     if name not in classes:
         raise IbvsInputError(f"unknown estimator {name!r}; one of {ESTIMATORS}")
     estimator = classes[name](settings or EstimatorSettings())

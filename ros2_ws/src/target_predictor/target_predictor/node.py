@@ -39,7 +39,7 @@ from target_predictor.table_tracker import JointHistory, TableTracker
 LATENCY_SMOOTHING = 0.05
 MAX_LATENCY_S = 1.0
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
-                        "forgetting", "max_rejections")
+                        "forgetting", "max_rejections", "jerk_std")
 
 
 class TargetPredictorNode(Node):
@@ -49,7 +49,7 @@ class TargetPredictorNode(Node):
         super().__init__("target_predictor")
         self.kinematics = ScaraKinematics()
         self.rig = declare_rig(self)
-        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf or rls (changeable at run time)",
+        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls or ca (changeable at run time)",
                                  choices=ESTIMATORS)
         self.lookahead = declare(self, "lookahead_s", -1.0, "prediction horizon after the image stamp (s); "
                                  "< 0: the measured pipeline latency", minimum=-1.0, maximum=1.0)
@@ -60,6 +60,8 @@ class TargetPredictorNode(Node):
                 minimum=1e-6, maximum=10.0)
         declare(self, "turn_acceleration_std", defaults.turn_acceleration_std, "EKF turn-rate noise (rad/s^2)",
                 minimum=1e-6, maximum=100.0)
+        declare(self, "jerk_std", defaults.jerk_std, "CA model's white-noise jerk (m/s^3)", minimum=1e-6,
+                maximum=100.0)
         declare(self, "gate", CHI2_2DOF_997, "NIS above which a measurement is an outlier", minimum=1.0,
                 maximum=1e6)
         declare(self, "loss_timeout", defaults.loss_timeout, "seconds without a measurement before a track resets",

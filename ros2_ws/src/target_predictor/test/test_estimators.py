@@ -45,7 +45,7 @@ def prediction_rms(name, path, noise=0.0005, drop=0.0, seconds=12.0, seed=0):
 @pytest.mark.parametrize("drop", [0.0, 0.2])
 def test_every_estimator_predicts_better_than_none(path, drop):
     baseline = prediction_rms("none", path, drop=drop)
-    for name, factor in (("kf", 0.5), ("ekf", 0.5), ("rls", 0.8)):
+    for name, factor in (("kf", 0.5), ("ekf", 0.5), ("rls", 0.8), ("ca", 0.5)):
         assert prediction_rms(name, path, drop=drop) < factor * baseline, name
 
 
@@ -54,8 +54,22 @@ def test_ekf_beats_kf_on_turning_motion():
     assert prediction_rms("ekf", tight) < prediction_rms("kf", tight)
 
 
+def test_ca_follows_a_speed_change_that_kf_lags_and_predicts_with_its_acceleration():
+    accelerating = lambda t: np.array([0.25 + 0.005 * t + 0.004 * t ** 2, 0.2 + 0.002 * t ** 2])
+    assert prediction_rms("ca", accelerating) < 0.85 * prediction_rms("kf", accelerating)
+    for path in (circular, figure_eight):
+        assert prediction_rms("ca", path) < 0.85 * prediction_rms("kf", path)
+    estimator = make_estimator("ca")
+    for k in range(300):
+        estimator.update(k * PERIOD, accelerating(k * PERIOD))
+    t = 299 * PERIOD
+    position, velocity = estimator.predict(t + 0.1)
+    np.testing.assert_allclose(velocity, [0.005 + 0.008 * (t + 0.1), 0.004 * (t + 0.1)], atol=2e-4)
+    np.testing.assert_allclose(position, accelerating(t + 0.1), atol=2e-4)
+
+
 def test_velocity_estimates_on_a_line():
-    for name in ("kf", "ekf", "rls"):
+    for name in ("kf", "ekf", "rls", "ca"):
         estimator = make_estimator(name)
         for k in range(200):
             estimator.update(k * PERIOD, linear(k * PERIOD))
@@ -69,7 +83,7 @@ def test_ctrv_jacobian_matches_finite_differences(state):
     np.testing.assert_allclose(ctrv_jacobian(state, 0.05), numeric, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls"])
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca"])
 def test_outliers_are_gated_and_loss_resets(name):
     estimator = make_estimator(name)
     for k in range(60):
@@ -84,7 +98,7 @@ def test_outliers_are_gated_and_loss_resets(name):
     np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls"])
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca"])
 def test_a_reversal_restarts_the_track_after_max_rejections(name):
     estimator = make_estimator(name)
     for k in range(60):
