@@ -10,6 +10,9 @@
   not below half the initial max point error (the error did not come down: no convergence at all).
 - Tracking error: RMS (over frames from ``t_c`` on) of the mean point error, and the max of the max
   point error over the same frames.
+- Settling time (the fast-servo benchmark's convergence): the first time from which the max point error
+  stays at or below a fixed threshold for ``hold_s``. Overshoot: how far the feature error vector goes
+  past the goal, ``max_t max(0, -e(t) . e(0) / |e(0)|) / |e(0)|``.
 - Proportional lag: the steady error of ``q_dot = -lambda J^+ e`` on a part moving at ``v`` on a plane at
   depth ``Z``: each point lags by ``f v / (Z lambda)`` pixels.
 """
@@ -47,9 +50,7 @@ def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.
         return TrackingFigures(None, converge_px, None, None, None)
     tail = max_errors[times >= times[0] + (1.0 - FINAL_FRACTION) * (times[-1] - times[0])]
     band = max(converge_px, BAND_MARGIN * float(np.percentile(tail, 95)))
-    inside = max_errors <= band
-    first = next((k for k in range(times.size) if times[k] + hold_s <= times[-1]
-                  and inside[k:np.searchsorted(times, times[k] + hold_s, side="right")].all()), times.size)
+    first = _first_held(times, max_errors <= band, hold_s)
     if first >= times.size or (band > converge_px and band >= 0.5 * max_errors[0]):
         return TrackingFigures(None, band, None, None, float(mean_errors[-1]))
     after = slice(first, None)
@@ -57,6 +58,29 @@ def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.
                            tracking_rms_px=float(np.sqrt(np.mean(np.square(mean_errors[after])))),
                            tracking_max_px=float(max_errors[after].max()),
                            final_mean_point_error_px=float(mean_errors[-1]))
+
+
+def _first_held(times: np.ndarray, inside: np.ndarray, hold_s: float) -> int:
+    """Index of the first sample from which ``inside`` holds for ``hold_s`` (``times.size`` if none)."""
+    return next((k for k in range(times.size) if times[k] + hold_s <= times[-1]
+                 and inside[k:np.searchsorted(times, times[k] + hold_s, side="right")].all()), times.size)
+
+
+def settling_time(times: np.ndarray, max_errors: np.ndarray, threshold_px: float, hold_s: float = HOLD_S) -> float | None:
+    """First time from which the max point error stays at or below ``threshold_px`` for ``hold_s``."""
+    times, max_errors = np.asarray(times, float), np.asarray(max_errors, float)
+    first = _first_held(times, max_errors <= threshold_px, hold_s)
+    return None if first >= times.size else float(times[first])
+
+
+def overshoot_fraction(errors: np.ndarray) -> float:
+    """How far the error vectors (frames x k) go past the goal along the initial error, as a fraction of it."""
+    errors = np.asarray(errors, float)
+    initial = errors[0]
+    size = float(np.linalg.norm(initial))
+    if size == 0.0:
+        return 0.0
+    return float(max(0.0, np.max(-(errors @ initial) / size)) / size)
 
 
 def proportional_lag_px(focal_px: float, speed: float, depth: float, gain: float) -> float:

@@ -2,8 +2,15 @@
 import json
 
 import numpy as np
+import pytest
 
-from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
+from ibvs_experiments.trial_metrics import (
+    json_ready,
+    overshoot_fraction,
+    proportional_lag_px,
+    settling_time,
+    tracking_figures,
+)
 
 
 def test_static_convergence_is_the_last_entry_below_the_threshold():
@@ -38,6 +45,19 @@ def test_convergence_needs_the_hold_time_in_the_band_and_ignores_a_later_single_
     assert tracking_figures(t, error, error, converge_px=1.5).convergence_time_s is None, "too late to hold"
     figures = tracking_figures(t, np.linspace(50.0, 100.0, t.size), np.ones(t.size), converge_px=1.0)
     assert figures.convergence_time_s is None and figures.tracking_rms_px is None, "a growing error never converges"
+
+
+def test_settling_time_needs_the_hold_below_the_threshold_and_overshoot_is_measured_past_the_goal():
+    t = np.arange(0.0, 3.0, 1.0 / 30.0)
+    error = 40.0 * np.exp(-3.0 * t)
+    error[45] = 2.0
+    settled = settling_time(t, error, 1.0)
+    assert settled is not None and 1.5 < settled < 1.6
+    assert settling_time(t, error + 1.5, 1.0) is None
+    vectors = np.outer(np.exp(-3.0 * t) * np.cos(5.0 * t), [3.0, 4.0])
+    expected = -np.min(np.exp(-3.0 * t) * np.cos(5.0 * t))
+    assert overshoot_fraction(vectors) == pytest.approx(expected)
+    assert overshoot_fraction(np.outer(np.exp(-t), [1.0, 2.0])) == 0.0
 
 
 def test_proportional_lag_and_strict_json():

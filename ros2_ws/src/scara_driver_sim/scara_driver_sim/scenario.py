@@ -12,6 +12,9 @@ frame (metres, radians). Path types:
 - ``conveyor``: along ``direction`` at ``speed`` from ``start``, restarting after ``length``;
 - ``random_walk``: seeded, smooth (an Ornstein-Uhlenbeck velocity of scale ``speed``), kept in ``bounds``.
 
+``phase`` (s) starts the path that far into its course (trials draw it from their seed: parts arrive at
+any point of their cycle).
+
 The fixture ``(x, y, yaw)`` has a marker plate beside it (ArUco id 1 of the part's dictionary) at
 ``fixture_marker`` ``(dx, dy)`` in the fixture's frame: the features the robot servoes on to place.
 """
@@ -49,6 +52,15 @@ class PathSpec:
     bounds: tuple[float, float, float, float] = (0.22, 0.18, 0.30, 0.26)
     yaw_rate: float = 0.0
     turn_with_path: bool = True
+    phase: float = 0.0
+
+    def period(self) -> float | None:
+        """Seconds after which a periodic path repeats itself (``None``: static or random walk)."""
+        if self.speed <= 0.0:
+            return None
+        return {"linear": 2.0 * self.length / self.speed, "conveyor": self.length / self.speed,
+                "circular": 2.0 * math.pi * self.radius / self.speed,
+                "figure_eight": 2.0 * math.pi * self.radius * FIGURE_EIGHT_MEAN_SPEED / self.speed}.get(self.type)
 
 
 SMALL_CAMERA = {"width": 320, "height": 240, "fx": 311.0, "fy": 311.0, "cx": 160.0, "cy": 120.5}
@@ -130,6 +142,7 @@ def validate(scenario: Scenario, where: str = "scenario") -> Scenario:
         (scenario.part in PART_TYPES, f"part must be one of {PART_TYPES}"),
         (scenario.path.type in PATH_TYPES, f"path.type must be one of {PATH_TYPES}"),
         (scenario.path.speed >= 0.0, "path.speed must be >= 0"),
+        (scenario.path.phase >= 0.0, "path.phase must be >= 0"),
         (scenario.path.radius > 0.0 and scenario.path.length > 0.0, "path.radius and path.length must be > 0"),
         (scenario.camera.width > 0 and scenario.camera.height > 0, "camera size must be positive"),
         (scenario.camera.fx > 0.0 and scenario.camera.fy > 0.0, "camera focal lengths must be positive"),
@@ -165,7 +178,7 @@ class PartTrajectory:
         """``(x, y, yaw)`` at scenario time ``t`` >= 0."""
         x0, y0, yaw0 = self._scenario.part_start
         p = self._path
-        t = max(0.0, t)
+        t = max(0.0, t) + p.phase
         yaw = yaw0 + p.yaw_rate * t
         if p.type == "static" or p.speed == 0.0:
             return x0, y0, yaw

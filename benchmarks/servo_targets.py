@@ -1,0 +1,218 @@
+"""The fast-servo targets: static convergence, tracking, a fast verged figure-eight and the moving-part pick.
+
+Every figure is a median (and min-max) over seeds of trials through the real node graph
+(``ibvs_pick_place``, separate processes), each seed drawing the scenario's image noise and, for a moving
+part, the point of its cycle at which the part arrives (``path.phase``). Groups (``--group``, repeatable):
+
+- ``static``: stereo, static ArUco part from the Table 1 start, ``--task track`` for 4 s: settling time to
+  1.0 px held 0.5 s, of the mean point error and of the max point error (with image noise the max of
+  eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
+  320x240);
+- ``tracking``: the circle, figure-eight and line with the EKF and the CA filter: tracking RMS (lockstep
+  640x480, realtime 320x240);
+- ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
+- ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
+  ArUco and round part (lockstep 320x240, EKF): success rate (ground truth: placed within 2 mm and 2 deg,
+  no joint limit), grasp time (enable -> part held) and the tool-to-part misalignment at the grip.
+
+Lockstep trials run ``--workers`` at a time (their figures do not depend on the load); realtime ones one at a
+time, after them. Prints a table per group and writes ``OUT/servo_targets.json``.
+
+    python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ibvs_common.ros_env import ros_environment
+from ibvs_controller.setpoint import load_setpoint
+from ibvs_core.files import write_atomically
+from ibvs_experiments.table1 import scenario_path, trial_scenario
+from ibvs_experiments.trial_metrics import json_ready, overshoot_fraction, settling_time, tracking_figures
+from scara_driver_sim.scenario import PathSpec
+
+GROUPS = ("static", "tracking", "verged", "pick")
+PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "static_round_part",
+                  "round_part_circular", "round_part_linear", "round_part_figure_eight", "round_part_random_walk",
+                  "static_aruco")
+TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
+CONVEYOR_PHASE_FRACTION = 0.3
+VERGED_ROW_TOLERANCE_PX = 3.0
+
+
+@dataclass
+class Trial:
+    """One ``ibvs_pick_place`` run and what it is for."""
+
+    group: str
+    label: str
+    scenario: str
+    seed: int
+    arguments: list[str]
+    realtime: bool = False
+    result: dict = field(default_factory=dict)
+
+
+def seeded_scenario(name: str, seed: int, folder: Path) -> Path:
+    """The shipped scenario with this seed: its image noise, and (moving part) its phase drawn from the seed."""
+    data = trial_scenario(scenario_path(name), seed, None, None)
+    path = PathSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.get("path", {}).items()})
+    period = path.period()
+    if period is not None:
+        fraction = CONVEYOR_PHASE_FRACTION if path.type == "conveyor" else 1.0
+        data["path"] = {**data["path"], "phase": float(np.random.default_rng(1000 + seed).uniform(0.0, fraction * period))}
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / f"{name}.yaml"
+    write_atomically(target, yaml.safe_dump(data, sort_keys=False))
+    return target
+
+
+def plan(args: argparse.Namespace) -> list[Trial]:
+    """The trials of the groups asked for."""
+    trials: list[Trial] = []
+    seeds, pick_seeds = range(args.seeds), range(args.pick_seeds)
+    if "static" in args.group:
+        for seed in seeds:
+            trials.append(Trial("static", "lockstep 640x480", "static_aruco", seed, ["--task", "track", "--duration", "4"]))
+            trials.append(Trial("static", "realtime 320x240", "static_aruco", seed,
+                                ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime"], True))
+    if "tracking" in args.group:
+        for name in TRACKING_SCENARIOS:
+            for estimator in ("ekf", "ca"):
+                for seed in seeds:
+                    base = ["--task", "track", "--duration", "10", "--estimator", estimator]
+                    trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480", name, seed, base))
+                    trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240", name, seed,
+                                        base + ["--small", "--time-mode", "realtime"], True))
+    if "verged" in args.group:
+        for estimator in ("ekf", "ca"):
+            for seed in seeds:
+                trials.append(Trial("verged", f"figure-eight 4 cm/s, 5 deg verged, {estimator}, lockstep 640x480",
+                                    "figure_eight_fast_verged", seed,
+                                    ["--task", "track", "--duration", "10", "--estimator", estimator,
+                                     "--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]))
+    if "pick" in args.group:
+        for name in PICK_SCENARIOS:
+            estimator = "none" if name.startswith("static") else "ekf"
+            for seed in pick_seeds:
+                trials.append(Trial("pick", f"{name} ({estimator})", name, seed,
+                                    ["--small", "--estimator", estimator, "--timeout", "40"]))
+    return trials
+
+
+def run(trial: Trial, index: int, out: Path, domain_base: int) -> Trial:
+    """Run one trial in its own folder and ROS domain; fill in its figures."""
+    folder = out / "runs" / trial.group / trial.label.replace(" ", "_").replace(",", "") / f"seed_{trial.seed}"
+    scenario = seeded_scenario(trial.scenario, trial.seed, folder)
+    env = {**os.environ, **ros_environment(domain_id=domain_base + index % 100, log_dir=folder / "ros_log")}
+    started = time.monotonic()
+    subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--scenario", str(scenario),
+                    "--renderer", "tiny", "--out", str(folder), *trial.arguments], env=env, capture_output=True,
+                   text=True, timeout=1200)
+    report_file = folder / "report.json"
+    report = json.loads(report_file.read_text()) if report_file.is_file() else {"success": False, "error": "no report"}
+    trial.result = figures(trial, report, folder) | {"wall_s": time.monotonic() - started}
+    print(f"  {trial.group:8s} {trial.label:45s} seed {trial.seed}: "
+          + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in trial.result.items()
+                      if k in ("success", "settling_s", "overshoot_pct", "tracking_rms_px", "grasp_s", "misalignment_mm")),
+          flush=True)
+    return trial
+
+
+def figures(trial: Trial, report: dict, folder: Path) -> dict:
+    """The figures of the trial's group from its report."""
+    series = report.get("series", {})
+    times = np.array(series.get("t", []), float)
+    if trial.group == "pick":
+        return {"success": bool(report.get("success")), "grasp_s": report.get("grasp_time_s"),
+                "misalignment_mm": report.get("grasp_misalignment_mm"),
+                "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
+                "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
+    max_errors = np.array(series.get("max_point_error_px", []), float)
+    if trial.group == "static":
+        settled = settling_time(times, series.get("mean_point_error_px", []), 1.0) if times.size else None
+        settled_max = settling_time(times, max_errors, 1.0) if times.size else None
+        overshoot = None
+        pixels = series.get("feature_pixels")
+        if pixels and (folder / "setpoint.yaml").is_file():
+            setpoint = load_setpoint(folder / "setpoint.yaml")
+            goal = np.hstack([setpoint.left, setpoint.right])
+            errors = np.array([(np.array(p) - goal).ravel() for p in pixels])
+            errors = errors[np.isfinite(errors).all(axis=1)]
+            overshoot = 100.0 * overshoot_fraction(errors) if len(errors) else None
+        return {"success": settled is not None and report.get("joint_limit_violations") == 0, "settling_s": settled,
+                "settling_max_s": settled_max, "overshoot_pct": overshoot,
+                "joint_limit_violations": report.get("joint_limit_violations")}
+    tracking = tracking_figures(times, max_errors, series.get("mean_point_error_px", []), 1.5) if times.size else None
+    rms = None if tracking is None else tracking.tracking_rms_px
+    return {"success": rms is not None and report.get("joint_limit_violations") == 0, "tracking_rms_px": rms,
+            "convergence_s": None if tracking is None else tracking.convergence_time_s,
+            "joint_limit_violations": report.get("joint_limit_violations")}
+
+
+def _stat(values: list) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "n/a"
+    return f"{np.median(values):.2f} ({min(values):.2f}-{max(values):.2f})"
+
+
+def summary(trials: list[Trial]) -> dict:
+    """Per group and label: the medians, spreads and success counts."""
+    table: dict = {}
+    for trial in trials:
+        table.setdefault(trial.group, {}).setdefault(trial.label, []).append(trial.result)
+    result = {}
+    for group, labels in table.items():
+        result[group] = {}
+        print(f"\n{group}")
+        for label, results in labels.items():
+            keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "convergence_s", "grasp_s",
+                                "misalignment_mm", "placement_mm", "placement_deg") if k in results[0]]
+            cell = {k: _stat([r.get(k) for r in results]) for k in keys}
+            cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"
+            cell["joint_limit_violations"] = sum(r.get("joint_limit_violations") or 0 for r in results)
+            result[group][label] = cell
+            print(f"  {label:45s} " + ", ".join(f"{k} {v}" for k, v in cell.items()))
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--group", action="append", choices=GROUPS, help="repeatable; default: all")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--pick-seeds", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
+    parser.add_argument("--domain-base", type=int, default=120)
+    parser.add_argument("--out", type=Path, default=Path("results/servo_targets"))
+    args = parser.parse_args(argv)
+    args.group = args.group or list(GROUPS)
+    trials = plan(args)
+    lockstep = [t for t in trials if not t.realtime]
+    realtime = [t for t in trials if t.realtime]
+    print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
+    with ThreadPoolExecutor(max_workers=args.workers) as pool:
+        list(pool.map(lambda item: run(item[1], item[0], args.out, args.domain_base), enumerate(lockstep)))
+    for index, trial in enumerate(realtime):
+        run(trial, len(lockstep) + index, args.out, args.domain_base)
+    result = {"groups": summary(trials), "trials": [{"group": t.group, "label": t.label, "scenario": t.scenario,
+                                                     "seed": t.seed, **t.result} for t in trials]}
+    write_atomically(args.out / "servo_targets.json", json.dumps(json_ready(result), indent=1))
+    print(f"\nservo_targets: {args.out / 'servo_targets.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
