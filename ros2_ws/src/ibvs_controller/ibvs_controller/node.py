@@ -27,7 +27,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
-from ibvs_common.stamps import stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -81,6 +81,14 @@ class IbvsControllerNode(Node):
         declare(self, "gain_slope", servo.gain_slope, "slope of the adaptive gain at zero error, l0' (1/(s px))",
                 minimum=0.0, maximum=100.0)
         declare(self, "damping", servo.damping, "damping of the pseudo-inverse", minimum=0.0, maximum=1000.0)
+        self.horizon_setting = declare(self, "actuation_horizon_s", -1.0, "how long after the image the command acts "
+                                       "(s): the law takes the error then (ego-motion from the commanded joint "
+                                       "velocities, the part's from its prediction); < 0: measured, the image -> "
+                                       "command latency (smoothed) + driver_delay_s", minimum=-1.0, maximum=1.0)
+        self.driver_delay = declare(self, "driver_delay_s", 0.0, "command -> applied by the driver (s), added to the "
+                                    "measured latency (the driver reports it as command_age_ms)", minimum=0.0,
+                                    maximum=0.5)
+        self.latency = LatencyEstimate()
         self.feedforward = declare(self, "feedforward", False, "servo on /target/prediction with its de/dt "
                                    "feed-forward (Eq. 30) instead of /features/stereo")
         self.integral = ErrorIntegral(
@@ -142,6 +150,8 @@ class IbvsControllerNode(Node):
         named = {p.name: p.value for p in parameters}
         if "feedforward" in named:
             self.feedforward = bool(named["feedforward"])
+        if "actuation_horizon_s" in named:
+            self.horizon_setting = float(named["actuation_horizon_s"])
         if {"integral_gain", "integral_limit"} & set(named):
             self.integral = ErrorIntegral(named.get("integral_gain", self.integral.gain),
                                           named.get("integral_limit", self.integral.limit))
@@ -172,6 +182,7 @@ class IbvsControllerNode(Node):
     def _answer(self, msg: PointCloud2, unpack) -> None:
         stamp = msg.header.stamp
         now = stamp_to_seconds(stamp)
+        self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - now)
         period = 1.0 / 30.0 if self.last_stamp is None or now <= self.last_stamp else now - self.last_stamp
         self.last_stamp = now
         velocity = np.zeros(4)
@@ -202,7 +213,8 @@ class IbvsControllerNode(Node):
             size = stack_features(features.left, features.right, self.servo.mode).size
             step = servo_step(features, setpoint, self.q, self.servo, self.kinematics, camera, baseline,
                               flange_to_rectified_left(self.rig, self.infos["left"]), period,
-                              target_feature_velocity=feed_forward, integral_term=self.integral.term(size))
+                              target_feature_velocity=feed_forward, integral_term=self.integral.term(size),
+                              horizon=self.horizon(), previous_velocity=self.task.last_command)
             self.integral.add(step.error, period, step.command.limited_by != "none")
             return step
 
@@ -225,6 +237,12 @@ class IbvsControllerNode(Node):
         if step.request is not None:
             self._call(step.request, now)
         return step.command
+
+    def horizon(self) -> float:
+        """The actuation horizon of this step (s): the parameter, or the measured latency + the driver's delay."""
+        if self.horizon_setting >= 0.0:
+            return self.horizon_setting
+        return self.latency.value + self.driver_delay
 
     def _call(self, request: ServiceRequest, now: float) -> None:
         """Send the task's service request (one call at a time) and hand the answer back to the task."""
@@ -265,7 +283,9 @@ class IbvsControllerNode(Node):
                           "gain": f"{step.gain:.3f}", "qdot": " ".join(f"{v:.5f}" for v in command.velocity),
                           "limited_by": command.limited_by, "velocity_scale": f"{command.velocity_scale:.3f}",
                           "position_limited": ",".join(command.position_limited),
-                          "feedforward": str(self.feedforward).lower(), "integral_gain": f"{self.integral.gain:g}"}
+                          "feedforward": str(self.feedforward).lower(), "integral_gain": f"{self.integral.gain:g}",
+                          "image_to_command_ms": f"{1e3 * self.latency.value:.2f}",
+                          "actuation_horizon_ms": f"{1e3 * self.horizon():.2f}"}
         status = DiagnosticStatus(name="ibvs_controller: step", level=DiagnosticStatus.OK, message=self.task.state.value,
                                   values=[KeyValue(key=k, value=v) for k, v in self.last_step.items()])
         array = DiagnosticArray(status=[status])

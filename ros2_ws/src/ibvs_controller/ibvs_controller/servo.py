@@ -80,9 +80,15 @@ def features_usable(features: StereoFeatures, settings: ServoSettings) -> np.nda
 def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, settings: ServoSettings,
                kinematics: ScaraKinematics, camera: PinholeCamera, baseline: float, flange_to_camera: np.ndarray,
                period: float, target_feature_velocity: np.ndarray | None = None,
-               integral_term: np.ndarray | None = None) -> ServoStep:
+               integral_term: np.ndarray | None = None, horizon: float = 0.0,
+               previous_velocity: np.ndarray | None = None) -> ServoStep:
     """Joint velocities for the current features (raises IbvsInputError when one is not usable);
-    ``target_feature_velocity`` (Eq. 30) and ``integral_term`` (Eq. 31) are in the layout of ``error``."""
+    ``target_feature_velocity`` (Eq. 30) and ``integral_term`` (Eq. 31) are in the layout of ``error``.
+
+    The command acts ``horizon`` seconds after the image (the loop's latency): the error is taken at that
+    moment, ``e(t + h) = e(t) + (J_T q_dot_prev + de/dt_target) h`` (Eq. 29 integrated over h), the camera's
+    own motion from the joint velocities already commanded (``previous_velocity``, a Smith-predictor-like
+    compensation of the delay) and the part's from its predicted image velocity."""
     if len(features.ids) != setpoint.count:
         raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
     usable = features_usable(features, settings)
@@ -101,10 +107,16 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
         desired = interaction_matrix(mode, setpoint.left, setpoint.right, setpoint.points[:, 2], camera, baseline)
         interaction = desired if settings.interaction_at == "desired" else 0.5 * (current + desired)
     jacobian = total_jacobian(interaction, kinematics, q, flange_to_camera)
+    acting = error
+    if horizon > 0.0:
+        drift = np.zeros_like(error) if previous_velocity is None else jacobian @ previous_velocity
+        if target_feature_velocity is not None:
+            drift = drift + target_feature_velocity
+        acting = error + horizon * drift
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
-    gain = settings.gain_for(float(np.abs(error).max()))
+    gain = settings.gain_for(float(np.abs(acting).max()))
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)
-    command = law.joint_velocity(jacobian, error, q, period, target_feature_velocity=target_feature_velocity,
+    command = law.joint_velocity(jacobian, acting, q, period, target_feature_velocity=target_feature_velocity,
                                  integral_term=integral_term)
     return ServoStep(command=command, error=error, max_point_error_px=float(point_errors.max()),
                      mean_point_error_px=float(point_errors.mean()), gain=gain)

@@ -76,3 +76,24 @@ def test_setpoint_files_round_trip_and_refuse_bad_content(tmp_path):
         load_setpoint(tmp_path / "empty.yaml")
     with pytest.raises(SetPointError, match="cannot read"):
         load_setpoint(tmp_path / "absent.yaml")
+
+
+def test_the_law_acts_on_the_error_at_the_actuation_time():
+    """With a horizon h and the joint velocity already commanded, the step equals (to first order) the step on
+    the features the camera will see after moving for h; the reported error stays the measured one."""
+    points = table_square(KIN, RIG, Q_GOAL)
+    setpoint = setpoint_of(points)
+    q = Q_GOAL + np.array([0.05, -0.04, -0.01, 0.06])
+    moving = np.array([0.2, -0.3, 0.02, 0.4])
+    horizon = 0.03
+    settings = ServoSettings(adaptive_gain=False, gain=3.0)
+    step = lambda features, h, velocity: servo_step(features, setpoint, q, settings, KIN, RIG.camera, RIG.baseline,
+                                                    RIG.flange_to_left, 1.0 / 30.0, horizon=h,
+                                                    previous_velocity=velocity)
+    now = step(features_at(points, q), 0.0, None)
+    compensated = step(features_at(points, q), horizon, moving)
+    future = step(features_at(points, q + moving * horizon), 0.0, None)
+    assert compensated.max_point_error_px == now.max_point_error_px
+    change = np.linalg.norm(future.command.velocity - now.command.velocity)
+    assert change > 0.01
+    assert np.linalg.norm(compensated.command.velocity - future.command.velocity) < 0.05 * change

@@ -23,7 +23,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
-from ibvs_common.stamps import stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -36,8 +36,6 @@ from scara_description.kinematics import InvalidJointStateError, ScaraKinematics
 from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
 from target_predictor.table_tracker import JointHistory, TableTracker
 
-LATENCY_SMOOTHING = 0.05
-MAX_LATENCY_S = 1.0
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
                         "forgetting", "max_rejections", "jerk_std")
 
@@ -51,8 +49,9 @@ class TargetPredictorNode(Node):
         self.rig = declare_rig(self)
         self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls or ca (changeable at run time)",
                                  choices=ESTIMATORS)
-        self.lookahead = declare(self, "lookahead_s", -1.0, "prediction horizon after the image stamp (s); "
-                                 "< 0: the measured pipeline latency", minimum=-1.0, maximum=1.0)
+        self.lookahead = declare(self, "lookahead_s", 0.0, "prediction horizon after the image stamp (s); < 0: the "
+                                 "measured pipeline latency; 0 (default): the controller takes its prediction "
+                                 "to the actuation time itself (actuation_horizon_s)", minimum=-1.0, maximum=1.0)
         defaults = EstimatorSettings()
         declare(self, "measurement_std", defaults.measurement_std, "table-position noise of a feature (m)",
                 minimum=1e-6, maximum=0.1)
@@ -74,7 +73,7 @@ class TargetPredictorNode(Node):
         self.add_on_set_parameters_callback(self._on_parameters)
         self.tracker: TableTracker | None = None
         self.history = JointHistory()
-        self.latency = 0.0
+        self.latency = LatencyEstimate()
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
         self._compute_times: list[float] = []
@@ -147,8 +146,7 @@ class TargetPredictorNode(Node):
         count = len(features.ids)
         if self.tracker is None or self.tracker.count != count:
             self.tracker = TableTracker(self.estimator, count, self.settings)
-        age = min(max(self.get_clock().now().nanoseconds * 1e-9 - t, 0.0), MAX_LATENCY_S)
-        self.latency += LATENCY_SMOOTHING * (age - self.latency)
+        self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - t)
         q = self.history.at(t)
         untracked = TargetPrediction(features, np.zeros((count, 2)), np.zeros((count, 2)), np.full(count, np.nan),
                                      np.zeros(count, dtype=bool))
@@ -159,7 +157,7 @@ class TargetPredictorNode(Node):
         try:
             camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
             report = self.tracker.update(t, features, self._camera_pose(q))
-            horizon = self.lookahead if self.lookahead >= 0.0 else self.latency
+            horizon = self.lookahead if self.lookahead >= 0.0 else self.latency.value
             q_then = self.history.at(t + horizon)
             prediction = self.tracker.predict(t + horizon, self._camera_pose(q if q_then is None else q_then),
                                               camera, baseline, features)
@@ -183,8 +181,8 @@ class TargetPredictorNode(Node):
         values = {"estimator": self.estimator, **self.counters, **{k: f"{v:.3f}" if isinstance(v, float) else v
                                                                   for k, v in self.last_frame.items()},
                   "resets": tracker.reset_count if tracker else 0, "features": tracker.count if tracker else 0,
-                  "latency_s": f"{self.latency:.4f}",
-                  "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency:.4f}",
+                  "latency_s": f"{self.latency.value:.4f}",
+                  "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency.value:.4f}",
                   "compute_us_median": f"{1e6 * float(np.median(times)):.0f}" if times else "n/a"}
         if tracker is None or self.counters["frames"] == 0:
             self._diagnostics.publish("warn", "waiting for features, joint states and camera_info", values)
