@@ -86,9 +86,10 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     ``target_feature_velocity`` (Eq. 30) and ``integral_term`` (Eq. 31) are in the layout of ``error``.
 
     The command acts ``horizon`` seconds after the image (the loop's latency): the error is taken at that
-    moment, ``e(t + h) = e(t) + (J_T q_dot_prev + de/dt_target) h`` (Eq. 29 integrated over h), the camera's
-    own motion from the joint velocities already commanded (``previous_velocity``, a Smith-predictor-like
-    compensation of the delay) and the part's from its predicted image velocity."""
+    moment, ``e(t + h) = e(t) + J_T q_dot_prev h`` (Eq. 29 integrated over h for the camera's own motion), from
+    the joint velocities already commanded (``previous_velocity``: a Smith-predictor-like compensation of the
+    delay). The part's motion over the horizon is the target predictor's: its features are predicted at
+    the actuation time."""
     if len(features.ids) != setpoint.count:
         raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
     usable = features_usable(features, settings)
@@ -108,11 +109,8 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
         interaction = desired if settings.interaction_at == "desired" else 0.5 * (current + desired)
     jacobian = total_jacobian(interaction, kinematics, q, flange_to_camera)
     acting = error
-    if horizon > 0.0:
-        drift = np.zeros_like(error) if previous_velocity is None else jacobian @ previous_velocity
-        if target_feature_velocity is not None:
-            drift = drift + target_feature_velocity
-        acting = error + horizon * drift
+    if horizon > 0.0 and previous_velocity is not None:
+        acting = error + horizon * (jacobian @ previous_velocity)
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
     gain = settings.gain_for(float(np.abs(acting).max()))
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)

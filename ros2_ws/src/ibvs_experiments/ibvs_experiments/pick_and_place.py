@@ -92,8 +92,10 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     controller += list(rig)
     # lockstep applies the answer to a frame at the frame's time + the scenario's latency: the exact horizon,
     # where the measured one would depend on when /clock reached the controller
+    lookahead = ()
     if reproducible(args):
         controller += ["-p", f"actuation_horizon_s:={spec.latency}"]
+        lookahead = ("-p", f"lookahead_s:={spec.latency}")
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
                    use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
@@ -106,7 +108,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}") +
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
-                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig))))
+                 ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
+                                                                   *lookahead))))
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:

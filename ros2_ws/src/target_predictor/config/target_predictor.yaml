@@ -2,8 +2,7 @@ target_predictor:
   ros__parameters:
     estimator: ekf               # none | kf | ekf | rls | ca (changeable at run time; the tracks restart)
     jerk_std: 0.002              # m/s^3, the ca model's white-noise jerk
-    lookahead_s: 0.0             # prediction horizon after the image stamp (s); < 0: the measured latency;
-                                 # 0: the controller takes the prediction to the actuation time (actuation_horizon_s)
+    lookahead_s: -1.0            # the part predicted this long after the image (s); < 0: the measured latency
     measurement_std: 0.0005      # table-position noise of a triangulated feature (m)
     acceleration_std: 0.05       # KF/EKF white-noise acceleration (m/s^2)
     turn_acceleration_std: 2.0   # EKF turn-rate noise (rad/s^2)

@@ -4,7 +4,10 @@ Subscribes ``/features/stereo``, ``/joint_states`` and the rectified camera_info
 ``/target/prediction`` (the prediction cloud of :mod:`ibvs_common.feature_cloud`: features predicted at
 the look-ahead time with their target-motion image velocity ``de/dt`` and position sigma), stamped with
 the image's stamp (so in lockstep the controller's answer still names the frame), and its health on
-``/diagnostics`` (estimator, innovation, NIS, rejected outliers, resets, look-ahead, compute time).
+``/diagnostics`` (estimator, innovation, NIS, rejected outliers, resets, look-ahead, compute time). The part is
+predicted at the look-ahead time with the estimator's model (a CA filter's acceleration, an EKF's turn) and
+projected into the camera as it was at the image stamp: the camera's own motion over the horizon is the
+controller's to add, from the joint velocities it has commanded.
 The estimator and its noise settings change at run time (the tracks restart).
 """
 from __future__ import annotations
@@ -49,9 +52,9 @@ class TargetPredictorNode(Node):
         self.rig = declare_rig(self)
         self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls or ca (changeable at run time)",
                                  choices=ESTIMATORS)
-        self.lookahead = declare(self, "lookahead_s", 0.0, "prediction horizon after the image stamp (s); < 0: the "
-                                 "measured pipeline latency; 0 (default): the controller takes its prediction "
-                                 "to the actuation time itself (actuation_horizon_s)", minimum=-1.0, maximum=1.0)
+        self.lookahead = declare(self, "lookahead_s", -1.0, "how far after the image stamp the part is predicted (s), "
+                                 "seen from the camera as it was at the stamp (the controller adds the camera's "
+                                 "own motion); < 0: the measured pipeline latency", minimum=-1.0, maximum=1.0)
         defaults = EstimatorSettings()
         declare(self, "measurement_std", defaults.measurement_std, "table-position noise of a feature (m)",
                 minimum=1e-6, maximum=0.1)
@@ -158,9 +161,7 @@ class TargetPredictorNode(Node):
             camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
             report = self.tracker.update(t, features, self._camera_pose(q))
             horizon = self.lookahead if self.lookahead >= 0.0 else self.latency.value
-            q_then = self.history.at(t + horizon)
-            prediction = self.tracker.predict(t + horizon, self._camera_pose(q if q_then is None else q_then),
-                                              camera, baseline, features)
+            prediction = self.tracker.predict(t + horizon, self._camera_pose(q), camera, baseline, features)
         except IbvsInputError as exc:
             self.counters["estimator_errors"] += 1
             self.get_logger().warn(f"no prediction: {exc}", throttle_duration_sec=2.0)
