@@ -25,6 +25,7 @@ from ibvs_common.feature_cloud import to_cloud
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.qos import LATEST_IMAGE
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
@@ -86,7 +87,7 @@ class FeatureTrackerNode(Node):
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         for side in SIDES:
             self.create_subscription(Image, f"stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
-                                     qos_profile_sensor_data)
+                                     LATEST_IMAGE)
         self._cloud_pub = self.create_publisher(PointCloud2, "features/stereo", 10)
         self._debug_pub = self.create_publisher(Image, "features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")

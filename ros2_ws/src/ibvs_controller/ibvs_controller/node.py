@@ -27,6 +27,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
+from ibvs_common.qos import LATEST_FRAME
 from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
@@ -130,8 +131,8 @@ class IbvsControllerNode(Node):
         self.last_stamp: float | None = None
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
         self.last_step: dict[str, str] = {}
-        self.create_subscription(PointCloud2, "features/stereo", self._on_features, 10)
-        self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, 10)
+        self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
+        self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, LATEST_FRAME)
         self.create_subscription(JointState, "joint_states", self._on_joints, 10)
         self.infos = subscribe_rectified_camera_info(self)
         self._command_pub = self.create_publisher(JointState, "scara/joint_velocity_cmd", 10)

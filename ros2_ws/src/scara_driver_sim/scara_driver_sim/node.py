@@ -164,7 +164,7 @@ class ScaraDriverNode(DriverCommands, Node):
                     self._answer_ready.notify_all()
             else:
                 age = None if not stamp_s else self.world.time - stamp_s
-                self.gate.submit(velocities, self._watchdog_now(), stamp_age=age)
+                self.gate.submit(velocities, self._watchdog_now(), stamp_age=age, stamp=stamp_s or None)
                 if age is not None:
                     self.command_age.add(age)
         except CommandRejected as exc:
@@ -373,7 +373,7 @@ class ScaraDriverNode(DriverCommands, Node):
             "real_time_factor": f"{self._rtf:.3f}", "frames": self._frames, "estop": self.gate.estopped,
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
-            "acceleration_violations": c.acceleration_violations,
+            "acceleration_violations": c.acceleration_violations, "out_of_order_commands": c.out_of_order,
             "command_age_ms": f"{1e3 * self.command_age.value:.2f}",
             "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
             "suction_holding_part": self.world.suction_on})

@@ -64,6 +64,7 @@ class SafetyCounters:
     watchdog_trips: int = 0
     velocity_clamps: int = 0
     acceleration_violations: int = 0
+    out_of_order: int = 0
     position_clamps: int = 0
     last_rejection: str = ""
 
@@ -73,7 +74,9 @@ class SafetyGate:
     """Watchdog, e-stop latch, velocity, acceleration and position limits between commands and a backend.
 
     A command that changes faster than the acceleration limits allow since the previous one is applied
-    (ramped) and counted in ``acceleration_violations``.
+    (ramped) and counted in ``acceleration_violations``. A stamped command older than one already accepted
+    (a late answer to an earlier frame) is dropped and counted in ``out_of_order``: a newer command is never
+    replaced by an older one.
 
     Times are seconds on whatever clock the caller uses for the watchdog (steady clock in realtime mode,
     sim time in lockstep mode); ``max_command_age`` rejects commands whose stamp is that far from the
@@ -90,6 +93,7 @@ class SafetyGate:
         self._command = np.zeros(len(self.limits.names))
         self._output = np.zeros(len(self.limits.names))
         self._received_at: float | None = None
+        self._last_stamp: float | None = None
         self._estopped = False
         self._watchdog_tripped = False
 
@@ -132,10 +136,16 @@ class SafetyGate:
         self.reject(reason)
         raise CommandRejected(reason)
 
-    def submit(self, velocities: np.ndarray, now: float, stamp_age: float | None = None) -> None:
-        """Accept a validated command received at ``now``; raise :class:`CommandRejected` if its stamp is bad."""
+    def submit(self, velocities: np.ndarray, now: float, stamp_age: float | None = None,
+               stamp: float | None = None) -> None:
+        """Accept a validated command received at ``now`` (stamped ``stamp``, s, if it has one); raise
+        :class:`CommandRejected` if its stamp is bad."""
         self.check_stamp_age(stamp_age)
         with self._lock:
+            if stamp is not None and self._last_stamp is not None and stamp < self._last_stamp:
+                self.counters.out_of_order += 1
+                return
+            self._last_stamp = stamp if stamp is not None else self._last_stamp
             self.counters.accepted += 1
             if self._estopped:
                 return

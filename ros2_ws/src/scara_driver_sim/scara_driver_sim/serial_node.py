@@ -56,7 +56,7 @@ class SerialDriverNode(DriverCommands, Node):
         stamp_s = None if stamp is None else stamp_to_seconds(stamp)
         age = None if not stamp_s else self.get_clock().now().nanoseconds * 1e-9 - stamp_s
         try:
-            self.gate.submit(velocities, time.monotonic(), stamp_age=age)
+            self.gate.submit(velocities, time.monotonic(), stamp_age=age, stamp=stamp_s or None)
         except CommandRejected as exc:
             self.get_logger().warn(f"command rejected: {exc}", throttle_duration_sec=1.0)
 
@@ -102,7 +102,7 @@ class SerialDriverNode(DriverCommands, Node):
             "dropped_bytes": stats.dropped_bytes, "frames": stats.frames, "sent_commands": c.sent_commands,
             "last_error": c.last_error, "estop": self.gate.estopped, "commands_accepted": g.accepted,
             "commands_rejected": g.rejected, "watchdog_trips": g.watchdog_trips, "velocity_clamps": g.velocity_clamps,
-            "acceleration_violations": g.acceleration_violations,
+            "acceleration_violations": g.acceleration_violations, "out_of_order_commands": g.out_of_order,
             "position_clamps": g.position_clamps,
             "firmware_flags": "n/a" if latest is None else f"0x{latest.flags:02x}"})
 

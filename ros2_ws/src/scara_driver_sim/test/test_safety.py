@@ -134,3 +134,14 @@ def test_stale_and_future_stamps_are_rejected():
         g.submit(np.zeros(4), now=0.0, stamp_age=-100.0)
     g.submit(np.zeros(4), now=0.0, stamp_age=0.1)
     assert g.counters.rejected == 2 and g.counters.accepted == 1 and "future" in g.counters.last_rejection
+
+
+def test_a_late_answer_to_an_earlier_frame_never_replaces_a_newer_command():
+    g = gate()
+    g.submit(np.array([0.1, 0.0, 0.0, 0.0]), now=0.0, stamp=2.0)
+    g.submit(np.array([0.5, 0.0, 0.0, 0.0]), now=0.01, stamp=1.9)
+    assert g.counters.out_of_order == 1 and g.counters.accepted == 1
+    assert g.output(MID, 0.01, 0.01)[0] == pytest.approx(0.1)
+    g.submit(np.array([0.2, 0.0, 0.0, 0.0]), now=0.02, stamp=2.1)
+    g.submit(np.array([0.3, 0.0, 0.0, 0.0]), now=0.03)
+    assert g.output(MID, 0.03, 0.01)[0] == pytest.approx(0.3), "unstamped commands are not ordered"

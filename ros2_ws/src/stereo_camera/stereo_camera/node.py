@@ -23,6 +23,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.qos import LATEST_IMAGE
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from stereo_camera.calibration_io import (
     CalibrationError,
@@ -102,7 +103,7 @@ class StereoCameraNode(Node):
             self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
             for side in SIDES:
                 self.create_subscription(Image, f"stereo/{side}/image_raw",
-                                         lambda msg, s=side: self._sync.add(s, msg), qos_profile_sensor_data)
+                                         lambda msg, s=side: self._sync.add(s, msg), LATEST_IMAGE)
                 self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
                                          lambda msg, s=side: self._camera_infos.__setitem__(s, msg),
                                          qos_profile_sensor_data)

@@ -26,6 +26,7 @@ from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
+from ibvs_common.qos import LATEST_FRAME
 from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
@@ -80,7 +81,7 @@ class TargetPredictorNode(Node):
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
         self._compute_times: list[float] = []
-        self.create_subscription(PointCloud2, "features/stereo", self._on_features, 10)
+        self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
         self.create_subscription(JointState, "joint_states", self._on_joints, 50)
         self.infos = subscribe_rectified_camera_info(self)
         self._prediction_pub = self.create_publisher(PointCloud2, "target/prediction", 10)
