@@ -12,7 +12,8 @@ drives the arm while the quill descends, only as far as the tool is already over
 which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 a d))``: it never overshoots
 into the part). Once the part
 leaves the view (close to the table the rig's offset takes it out of the images), its pose is dead-reckoned
-from the last measurement and velocity. The SCARA's Jacobian is decoupled: the quill alone moves z, and
+from the last measurement and velocity, or, with the target predictor, predicted by its model (its tracks
+outlive the view by ``loss_timeout``). The SCARA's Jacobian is decoupled: the quill alone moves z, and
 (x, y, yaw) are solved with the other three joints.
 """
 from __future__ import annotations
@@ -94,7 +95,7 @@ class GraspSettings:
     position_tolerance: float = 0.001
     height_tolerance: float = 0.002
     yaw_tolerance: float = 0.006
-    yaw_blend: float = 0.1
+    yaw_blend: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -120,9 +121,11 @@ class GraspApproach:
 
     def observe(self, part: PartObservation) -> None:
         """A new measurement of the part (the estimate is dead-reckoned until the next). Position and velocity
-        are taken as measured; the yaw, measured from two features and biased by a few degrees as the part moves
-        to the image's edge, only nudges the estimate (by ``yaw_blend``); no yaw rate is estimated from it (one
-        estimated from those biased yaws, dead-reckoned while the part is out of view, turned the tool by 4 deg)."""
+        are taken as measured; the yaw, measured from two features (+-1.5 deg at 320x240, biased as the part
+        moves to the image's edge), only nudges the estimate by ``yaw_blend``, 0 by default: the goal's yaw is
+        then the flange's at convergence, which the servo set from all the features (the static grasp's
+        accuracy), and a part that spins is not followed in yaw. No yaw rate is estimated (one estimated from
+        those yaws, dead-reckoned while the part is out of view, turned the tool by 4 deg)."""
         if part.time <= self.part.time:
             return
         pose = part.pose.copy()

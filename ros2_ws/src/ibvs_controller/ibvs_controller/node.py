@@ -11,6 +11,7 @@ the state on ``/ibvs/status`` (std_msgs/String) and a summary on ``/diagnostics`
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -223,7 +224,11 @@ class IbvsControllerNode(Node):
         if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
             base_t_camera = self.kinematics.forward(self.q) @ flange_to_rectified_left(self.rig, self.infos["left"])
-            part = observe_part(now, features, base_t_camera, camera,
+            observed = features
+            if prediction is not None:
+                # the predictor's tracked features stand in for the measured ones while the part is out of view
+                observed = replace(features, valid=prediction.tracked & np.isfinite(features.points).all(axis=1))
+            part = observe_part(now, observed, base_t_camera, camera,
                                 None if prediction is None else prediction.velocity_left)
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
                             ready=ready, period=period, part=part)

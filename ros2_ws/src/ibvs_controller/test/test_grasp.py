@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.grasp import GraspApproach, PartObservation, observe_part, part_velocity
+from ibvs_controller.grasp import GraspApproach, GraspSettings, PartObservation, observe_part, part_velocity
 from ibvs_controller.kinematic_loop import ideal_features
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
@@ -44,12 +44,16 @@ def test_the_part_velocity_matches_the_image_motion_of_its_features():
     np.testing.assert_allclose(measured, velocity, rtol=1e-3)
 
 
-def test_the_goal_moves_with_the_part_and_the_yaw_is_only_nudged_by_a_measurement():
+@pytest.mark.parametrize("blend", [0.0, 0.1])
+def test_the_goal_moves_with_the_part_and_a_measured_yaw_only_nudges_the_estimate(blend):
     part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.array([0.01, 0.0]))
-    approach = GraspApproach(KIN, Q, part, np.array([0.0, 0.06, 0.05]))
+    approach = GraspApproach(KIN, Q, part, np.array([0.0, 0.06, 0.05]), GraspSettings(yaw_blend=blend))
     np.testing.assert_allclose(approach.goal(2.0)[:3, 3] - approach.goal(0.0)[:3, 3], [0.02, 0.0, 0.0], atol=1e-12)
+    goal_yaw = np.arctan2(approach.goal(0.0)[1, 0], approach.goal(0.0)[0, 0])
+    flange_yaw = np.arctan2(KIN.forward(Q)[1, 0], KIN.forward(Q)[0, 0])
+    assert goal_yaw == pytest.approx(flange_yaw), "the converged flange's yaw, whatever the part's measured yaw"
     approach.observe(PartObservation(0.1, np.array([0.251, 0.2, 0.0, 0.2]), np.array([0.01, 0.0])))
-    assert approach.part.pose[3] == pytest.approx(0.1 + approach.settings.yaw_blend * 0.1)
+    assert approach.part.pose[3] == pytest.approx(0.1 + blend * 0.1)
     assert approach.part.pose[0] == pytest.approx(0.251)
 
 
