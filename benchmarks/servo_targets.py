@@ -16,7 +16,8 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   no joint limit), grasp time (enable -> part held) and the tool-to-part misalignment at the grip.
 
 Lockstep trials run ``--workers`` at a time (their figures do not depend on the load); realtime ones one at a
-time, after them. Prints a table per group and writes ``OUT/servo_targets.json``.
+time, after them (``--time-mode`` runs only one kind: the realtime ones want an otherwise idle machine).
+Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
 """
@@ -195,11 +196,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--pick-seeds", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
+    parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
+                        help="only the lockstep or only the realtime trials of the groups")
     parser.add_argument("--domain-base", type=int, default=120)
     parser.add_argument("--out", type=Path, default=Path("results/servo_targets"))
     args = parser.parse_args(argv)
     args.group = args.group or list(GROUPS)
-    trials = plan(args)
+    trials = [t for t in plan(args) if args.time_mode == "all" or t.realtime == (args.time_mode == "realtime")]
     lockstep = [t for t in trials if not t.realtime]
     realtime = [t for t in trials if t.realtime]
     print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
