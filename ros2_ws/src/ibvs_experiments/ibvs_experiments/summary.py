@@ -1,7 +1,8 @@
 """``ibvs_summary``: the main job's short summary of one or more trial reports, as Markdown with one figure.
 
 Reads the ``report.json`` of ``ibvs_pick_place`` runs and writes ``summary.md`` (one row a trial: task,
-outcome, convergence time, final error, placement error, latency, joint-limit violations) and
+outcome, convergence time, final error, grasp time and misalignment, placement error, latency, joint-limit
+violations) and
 ``summary.png`` (the servo's largest feature error against sim time, the task's states marked), and prints
 the table. Exit code 1 when a report is missing or a trial did not succeed.
 """
@@ -23,16 +24,17 @@ def _figure(value: object, fmt: str) -> str:
 
 def summary_rows(reports: Sequence[dict]) -> list[str]:
     """The Markdown table of the trials."""
-    rows = ["| trial | outcome | converged (sim s) | final error (px) | placed within (mm / deg) | "
-            "image → command latency median (ms) | joint-limit violations | wall (s) |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = ["| trial | outcome | converged (sim s) | final error (px) | part held (sim s) | misalignment at the "
+            "grip (mm) | placed within (mm / deg) | image → command latency median (ms) | joint-limit violations | "
+            "wall (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for report in reports:
         placement = (f"{report['placement_error_mm']:.2f} / {report['placement_yaw_error_deg']:.2f}"
                      if "placement_error_mm" in report else "n/a")
         latency = report.get("latency_ms", {}).get("median")
-        rows.append(f"| {report['mode']} {report['task']}, {report['scenario']} | "
+        rows.append(f"| {report['mode']} {report['task']}, {report['scenario']}, estimator {report.get('estimator')} | "
                     f"{'SUCCESS' if report['success'] else 'FAILED'} ({report.get('final_state', '')}) | "
                     f"{_figure(report.get('convergence_time_s'), '.2f')} | {_figure(report.get('final_error_px'), '.3f')} | "
+                    f"{_figure(report.get('grasp_time_s'), '.2f')} | {_figure(report.get('grasp_misalignment_mm'), '.2f')} | "
                     f"{placement} | {_figure(latency, '.1f')} | {report.get('joint_limit_violations', 'n/a')} | "
                     f"{_figure(report.get('wall_time_s'), '.0f')} |")
     return rows

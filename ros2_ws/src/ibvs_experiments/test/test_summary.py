@@ -7,7 +7,8 @@ from ibvs_experiments.summary import main, state_marks
 def report(success=True):
     return {"mode": "stereo", "task": "pick_place", "scenario": "static_aruco.yaml", "success": success,
             "final_state": "IDLE:done" if success else "FAULT:bad input", "convergence_time_s": 7.3,
-            "final_error_px": 0.894, "placement_error_mm": 0.43, "placement_yaw_error_deg": 0.1,
+            "final_error_px": 0.894, "estimator": "ekf", "grasp_time_s": 2.43, "grasp_misalignment_mm": 0.28,
+            "placement_error_mm": 0.43, "placement_yaw_error_deg": 0.1,
             "latency_ms": {"median": 19.1}, "joint_limit_violations": 0, "wall_time_s": 63.0,
             "series": {"t": [0.0, 0.1, 0.2, 5.0, 5.1], "max_point_error_px": [100.0, 50.0, 1.0, 10.0, 2.0],
                        "states": [[-0.5, "IDLE"], [0.0, "SERVOING"], [0.2, "CONVERGED"], [0.25, "GRASP:descend"]]}}
@@ -18,8 +19,8 @@ def test_the_summary_has_a_row_and_a_figure_and_exit_code_0(tmp_path, capsys):
     path.write_text(json.dumps(report()))
     assert main([str(path), "--out", str(tmp_path / "summary.md")]) == 0
     text = (tmp_path / "summary.md").read_text()
-    assert "| stereo pick_place, static_aruco.yaml | SUCCESS (IDLE:done) | 7.30 | 0.894 | 0.43 / 0.10 | 19.1 | 0 | 63 |" \
-        in text
+    assert "| stereo pick_place, static_aruco.yaml, estimator ekf | SUCCESS (IDLE:done) | 7.30 | 0.894 | 2.43 | 0.28 | " \
+        "0.43 / 0.10 | 19.1 | 0 | 63 |" in text
     assert "![servo error](summary.png)" in text and (tmp_path / "summary.png").stat().st_size > 10_000
 
 
