@@ -13,7 +13,9 @@ trials being run in lockstep with the sim held until the pipeline is up and the 
 sim time, one seed gives one result. Five seeds by default; each cell reports the median and the min-max
 over its seeds. Shipped scenarios get ``--noise-std`` grey levels of image noise (1 by default); a
 ``--scenario-file`` keeps its own camera settings unless ``--noise-std`` is given.
-Metrics: :mod:`ibvs_experiments.trial_metrics`; the camera speeds at t = 0 are those
+With ``--grasp`` each moving (case, scenario, seed) is also picked and placed (``--task pick_place``, the same
+seeded scenario): the grasp time (enable -> part held) and the successes join the table. Metrics:
+:mod:`ibvs_experiments.trial_metrics`; the camera speeds at t = 0 are those
 of the first command (left camera, forward kinematics); the time-optimal bound is the least time the
 joints need from the start pose to the servo pose at their velocity limits.
 
@@ -107,6 +109,11 @@ def run_one(case: str, scenario: Path, seed: int, verge_angle: float | None, arg
         argv += ["--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]
     report = run_trial(build_parser().parse_args(argv))
     write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
+    if args.grasp and data.get("path", {}).get("type", "static") != "static":
+        grasp_argv = [a if a != "track" else "pick_place" for a in argv]
+        grasp_argv[grasp_argv.index("--out") + 1] = str(out / "grasp")
+        grasp = run_trial(build_parser().parse_args(grasp_argv))
+        write_atomically(out / "grasp" / "report.json", json.dumps(json_ready(grasp), indent=1))
     return run_summary(case, scenario.stem, seed, out, args.converge_px, args.tracking_bound_px)
 
 
@@ -121,6 +128,8 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
     twist = np.array(series.get("camera_twist") or [[np.nan] * 6], dtype=float)
     finite = np.flatnonzero(np.isfinite(twist).all(axis=1))
     twist = twist[finite[:1]] if finite.size else twist[:1]
+    grasp_file = out / "grasp" / "report.json"
+    grasp = json.loads(grasp_file.read_text()) if grasp_file.is_file() else None
     converged = figures["convergence_time_s"] is not None
     rms = figures.get("tracking_rms_px")
     tracked = rms is None or rms <= tracking_bound_px
@@ -128,6 +137,9 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
             "success": bool(converged and tracked and report.get("joint_limit_violations") == 0
                             and not report.get("dead_nodes") and not str(report.get("final_state", "")).startswith("FAULT")),
             "tracking_bound_px": tracking_bound_px,
+            "grasp_time_s": None if grasp is None else grasp.get("grasp_time_s"),
+            "grasp_success": None if grasp is None else bool(grasp.get("success")),
+            "grasp_misalignment_mm": None if grasp is None else grasp.get("grasp_misalignment_mm"),
             "initial_camera_linear_speed_m_s": float(np.linalg.norm(twist[0, :3])),
             "initial_camera_angular_speed_rad_s": float(np.linalg.norm(twist[0, 3:])),
             "joint_limit_violations": report.get("joint_limit_violations"),
@@ -145,6 +157,12 @@ def _stat(values: list) -> str:
     if len(values) == 1:
         return f"{values[0]:.2f}"
     return f"{np.median(values):.2f} ({np.min(values):.2f}-{np.max(values):.2f})"
+
+
+def _grasps(runs: list[dict], case: str) -> str:
+    """``successes/trials`` of the pick and places of a case (``n/a`` without ``--grasp``)."""
+    picks = [r["grasp_success"] for r in runs if r["case"] == case and r.get("grasp_success") is not None]
+    return f"{sum(picks)}/{len(picks)}" if picks else "n/a"
 
 
 def markdown_report(all_runs: list[dict], args: argparse.Namespace, wall_time: float) -> str:
@@ -166,9 +184,10 @@ def markdown_report(all_runs: list[dict], args: argparse.Namespace, wall_time: f
              "point error after convergence (moving scenarios); a trial succeeds if it converged, tracked within "
              f"{args.tracking_bound_px} px RMS and left no joint limit. Speeds: the camera twist of the first command.", "",
              "| IBVS case | convergence, static (s) | convergence, moving (s) | tracking RMS, moving (px) | "
-             "tracking max, moving (px) | angular speed t=0 (deg/s) | linear speed t=0 (mm/s) | "
+             "tracking max, moving (px) | grasp time, moving (s) | picked and placed, moving | "
+             "angular speed t=0 (deg/s) | linear speed t=0 (mm/s) | "
              "joint-limit violations | success | paper: conv. (s) / track (px) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in cases:
         mine = [r for r in runs if r["case"] == case]
         paper = PAPER_TABLE1.get(case, ("n/a", "", "", "n/a"))
@@ -177,6 +196,7 @@ def markdown_report(all_runs: list[dict], args: argparse.Namespace, wall_time: f
             f"{_stat([r['convergence_time_s'] for r in moving if r['case'] == case])} | "
             f"{_stat([r['tracking_rms_px'] for r in moving if r['case'] == case])} | "
             f"{_stat([r['tracking_max_px'] for r in moving if r['case'] == case])} | "
+            f"{_stat([r.get('grasp_time_s') for r in moving if r['case'] == case])} | {_grasps(moving, case)} | "
             f"{_stat([np.degrees(r['initial_camera_angular_speed_rad_s']) for r in mine])} | "
             f"{_stat([1e3 * r['initial_camera_linear_speed_m_s'] for r in mine])} | "
             f"{sum(r['joint_limit_violations'] or 0 for r in mine)} | {sum(r['success'] for r in mine)}/{len(mine)} | "
@@ -274,8 +294,8 @@ def plot_scenario(scenario: str, runs: list[dict], path: Path) -> None:
     plt.close(figure)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command-line entry point."""
+def table_parser() -> argparse.ArgumentParser:
+    """The benchmark's options."""
     parser = argparse.ArgumentParser(prog="ibvs_table1", description=__doc__.splitlines()[0])
     parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all of them")
     parser.add_argument("--scenario", action="append", help="shipped scenario name (repeatable)")
@@ -286,6 +306,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help=f"image noise (grey levels); default {SHIPPED_NOISE_STD} on shipped scenarios, a "
                              "scenario file's own")
     parser.add_argument("--converge-px", type=float, default=1.5)
+    parser.add_argument("--grasp", action="store_true",
+                        help="also pick and place the part on each moving scenario (grasp time column)")
     parser.add_argument("--tracking-bound-px", type=float, default=3.0,
                         help="a moving-scenario trial succeeds only if its tracking RMS is at most this (px)")
     parser.add_argument("--full-size", dest="small", action="store_false", help="640x480 images (slower)")
@@ -298,6 +320,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="rebuild the report from the trials already in OUT/runs (current metrics)")
     parser.add_argument("--out", type=Path, default=Path("results/table1"))
     parser.add_argument("--json", type=Path, default=None, help="machine-readable results (default OUT/table1.json)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = table_parser()
     args = parser.parse_args(argv)
     cases = args.case or list(CASES)
     scenarios = [scenario_path(n) for n in (args.scenario or ())] + list(args.scenario_file or ())

@@ -50,3 +50,24 @@ def test_a_scenario_file_keeps_its_camera_and_shipped_scenarios_get_the_table_no
     shipped = trial_scenario(scenario_path("circular"), 3, None, None)
     assert shipped["seed"] == 3 and shipped["camera"]["noise_std"] == SHIPPED_NOISE_STD
     assert _stat([3.0, 1.0, 2.0, None, float("nan")]) == "2.00 (1.00-3.00)" and _stat([]) == "n/a"
+
+
+def test_the_table_counts_a_poor_tracker_as_a_failure_and_reports_grasp_times(tmp_path):
+    from ibvs_experiments.table1 import markdown_report, run_summary, table_parser
+
+    out = tmp_path / "run"
+    (out / "grasp").mkdir(parents=True)
+    (out / "circular.yaml").write_text("name: circular\n")
+    t = [k / 30.0 for k in range(300)]
+    lagging = {"t": t, "max_point_error_px": [100.0] + [16.0] * 299, "mean_point_error_px": [90.0] + [15.0] * 299}
+    (out / "report.json").write_text(json.dumps({"series": lagging, "joint_limit_violations": 0, "final_state": "CONVERGED"}))
+    (out / "grasp" / "report.json").write_text(json.dumps({"grasp_time_s": 2.4, "success": True,
+                                                           "grasp_misalignment_mm": 0.5}))
+    summary = run_summary("stereo_ekf", "circular", 0, out, 1.5, 3.0)
+    assert summary["tracking_rms_px"] > 3.0 and not summary["success"], "15 px of tracking is not a success"
+    assert summary["grasp_time_s"] == 2.4 and summary["grasp_success"]
+    assert run_summary("stereo_ekf", "circular", 0, out, 1.5, 20.0)["success"]
+    args = table_parser().parse_args(["--case", "stereo_ekf"])
+    report = markdown_report([summary | {"duration_s": 10.0}], args, 60.0)
+    row = next(line for line in report.splitlines() if line.startswith("| stereo IBVS + EKF |"))
+    assert "| 2.40 | 1/1 |" in row and "| 0/1 |" in row
