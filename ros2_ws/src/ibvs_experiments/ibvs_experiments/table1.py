@@ -105,6 +105,8 @@ def run_one(case: str, scenario: Path, seed: int, verge_angle: float | None, arg
             "--converge-px", str(args.converge_px)]
     if args.small:
         argv.append("--small")
+    if args.gain is not None:
+        argv += ["--gain", str(args.gain)]
     if data["camera"].get("verge_angle", 0.0) > 0.0:
         argv += ["--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]
     report = run_trial(build_parser().parse_args(argv))
@@ -306,6 +308,9 @@ def table_parser() -> argparse.ArgumentParser:
                         help=f"image noise (grey levels); default {SHIPPED_NOISE_STD} on shipped scenarios, a "
                              "scenario file's own")
     parser.add_argument("--converge-px", type=float, default=1.5)
+    parser.add_argument("--gain", type=float, default=None,
+                        help="a constant lambda (1/s) for every trial instead of the adaptive gain (0.8: the "
+                             "figures of docs/table1.md)")
     parser.add_argument("--grasp", action="store_true",
                         help="also pick and place the part on each moving scenario (grasp time column)")
     parser.add_argument("--tracking-bound-px", type=float, default=3.0,
