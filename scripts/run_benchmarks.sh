@@ -6,7 +6,10 @@
 # 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
 # 3. the paper's Table 1: six cases x five scenarios x five seeds, and the parallel vs verged table
 #    (results/table1/table1.md + figures; the longest step);
-# 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json).
+# 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json);
+# 5. the fast-servo targets: static convergence, tracking, the fast verged figure-eight and the moving-part
+#    pick of both parts over ten arrival phases (results/servo_targets/servo_targets.json; ~2 h: lockstep
+#    trials two at a time, then the realtime ones alone).
 # Each step reports its own failures; the exit code is non-zero when any step failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,6 +33,7 @@ step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_
 step table1 "$VENV/bin/ibvs_table1" --duration 14 --out results/table1
 step fault_suite "$VENV/bin/ibvs_fault_suite" --short --out results/fault_suite
 step safety_trials "$VENV/bin/ibvs_safety_trials" --trials 100 --json results/safety_trials.json
+step servo_targets "$VENV/bin/python" benchmarks/servo_targets.py --out results/servo_targets
 if [ ${#failed[@]} -gt 0 ]; then
   echo "benchmarks: failed steps: ${failed[*]}"
   exit 1
