@@ -9,7 +9,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
   320x240);
 - ``tracking``: the circle, figure-eight and line with the EKF and the CA filter: tracking RMS (lockstep
-  640x480, realtime 320x240);
+  640x480, realtime 320x240; the circle in realtime also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
   ArUco and round part (lockstep 320x240, EKF): success rate (ground truth: placed within 2 mm and 2 deg,
@@ -96,6 +96,10 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                     trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480", name, seed, base))
                     trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240", name, seed,
                                         base + ["--small", "--time-mode", "realtime"], True))
+        for seed in seeds:
+            trials.append(Trial("tracking", "circular ca realtime 320x240, no latency compensation", "circular", seed,
+                                ["--task", "track", "--duration", "10", "--estimator", "ca", "--small", "--time-mode",
+                                 "realtime", "--no-latency-compensation"], True))
     if "verged" in args.group:
         for estimator in ("ekf", "ca"):
             for seed in seeds:

@@ -94,7 +94,10 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     # lockstep applies the answer to a frame at the frame's time + the scenario's latency: the exact horizon,
     # where the measured one would depend on when /clock reached the controller
     lookahead = ()
-    if reproducible(args):
+    if not args.latency_compensation:
+        controller += ["-p", "actuation_horizon_s:=0.0"]
+        lookahead = ("-p", "lookahead_s:=0.0")
+    elif reproducible(args):
         controller += ["-p", f"actuation_horizon_s:={spec.latency}"]
         lookahead = ("-p", f"lookahead_s:={spec.latency}")
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
@@ -315,6 +318,7 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "estimator": args.estimator, "firmware": args.firmware if args.backend == "serial" else None,
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "gain_setting": "adaptive" if args.gain is None else args.gain,
+                    "latency_compensation": args.latency_compensation,
                     "time_mode": args.time_mode, "success": False}
     started = time.monotonic()
     firmware = None
@@ -502,6 +506,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-feedforward", dest="feedforward", action="store_false",
                         help="do not servo on the prediction (the estimator still runs)")
     parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
+    parser.add_argument("--no-latency-compensation", dest="latency_compensation", action="store_false",
+                        help="the law on the image's error, the part predicted to the image time (horizon 0)")
     parser.add_argument("--gain", type=float, default=None,
                         help="a constant lambda (1/s) instead of the adaptive gain (the old default was 0.8)")
     parser.add_argument("--duration", type=float, default=15.0, help="track: sim seconds of servoing")
