@@ -26,6 +26,7 @@ from ibvs_common.image_conversion import ImageConversionError, from_image_msg, t
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
+from ibvs_common.stamps import StageLatency, stamp_to_seconds
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
@@ -83,6 +84,7 @@ class FeatureTrackerNode(Node):
         self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image")
         self._stats: Counter = Counter()
         self._times: list[float] = []
+        self.stage = StageLatency("features")
         self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         for side in SIDES:
@@ -133,6 +135,7 @@ class FeatureTrackerNode(Node):
                              for grey, bgr in views)
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._cloud_pub.publish(to_cloud(features, left_msg.header))
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp))
         self._stats.update(reasons)
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())
@@ -157,7 +160,7 @@ class FeatureTrackerNode(Node):
     def _report(self) -> None:
         frames = self._stats["frames"]
         expected = frames * len(self.target.feature_names)
-        values = dict(self._stats)
+        values = dict(self._stats) | self.stage.values()
         if self._times:
             values["processing_ms_median"] = f"{1e3 * float(np.median(self._times)):.2f}"
             values["processing_ms_max"] = f"{1e3 * max(self._times):.2f}"

@@ -1,6 +1,9 @@
 """builtin_interfaces/Time stamps as seconds and back, in one place."""
 from __future__ import annotations
 
+from collections import deque
+
+import numpy as np
 from builtin_interfaces.msg import Time
 
 
@@ -31,3 +34,27 @@ class LatencyEstimate:
     def add(self, age: float) -> None:
         """Fold in one sample."""
         self.value += self.smoothing * (min(max(age, 0.0), self.max_latency) - self.value)
+
+
+class StageLatency:
+    """A pipeline stage's latency from stamps, always on: the age (s) of each of its outputs at publication (the
+    node's clock minus the image stamp it carries), over the last ``window`` frames, reported on /diagnostics
+    as median, p99 and max in ms. Consecutive stages' ages give the breakdown: capture -> rectified (stereo_camera),
+    -> features (feature_tracker), -> prediction (target_predictor), -> command (ibvs_controller), -> applied
+    (the driver)."""
+
+    def __init__(self, stage: str, window: int = 300) -> None:
+        self.stage = stage
+        self._ages: deque[float] = deque(maxlen=window)
+
+    def add(self, age: float) -> None:
+        """One output, ``age`` seconds after its image."""
+        self._ages.append(max(age, 0.0))
+
+    def values(self) -> dict[str, str]:
+        """``<stage>_age_ms_{median,p99,max}`` of the window (empty before the first output)."""
+        if not self._ages:
+            return {}
+        ages = 1e3 * np.array(self._ages)
+        return {f"{self.stage}_age_ms_median": f"{np.median(ages):.2f}",
+                f"{self.stage}_age_ms_p99": f"{np.percentile(ages, 99):.2f}", f"{self.stage}_age_ms_max": f"{ages.max():.2f}"}

@@ -29,7 +29,7 @@ from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.qos import LATEST_FRAME
-from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, StageLatency, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -88,9 +88,10 @@ class IbvsControllerNode(Node):
                                        "velocities, the part's from its prediction); < 0: measured, the image -> "
                                        "command latency (smoothed) + driver_delay_s", minimum=-1.0, maximum=1.0)
         self.driver_delay = declare(self, "driver_delay_s", 0.0, "command -> applied by the driver (s), added to the "
-                                    "measured latency (the driver reports it as command_age_ms)", minimum=0.0,
+                                    "measured latency (the driver reports applied_age_ms_median)", minimum=0.0,
                                     maximum=0.5)
         self.latency = LatencyEstimate()
+        self.stage = StageLatency("command")
         self.feedforward = declare(self, "feedforward", False, "servo on /target/prediction with its de/dt "
                                    "feed-forward (Eq. 30) instead of /features/stereo")
         self.integral = ErrorIntegral(
@@ -302,6 +303,7 @@ class IbvsControllerNode(Node):
         msg = JointState(name=list(self.kinematics.joint_names), velocity=[float(v) for v in velocity])
         msg.header.stamp = stamp
         self._command_pub.publish(msg)
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(stamp))
 
     def _load_setpoint(self, path: str) -> SetPoint:
         setpoint = load_setpoint(path)
@@ -351,7 +353,8 @@ class IbvsControllerNode(Node):
         state = self.task.state
         level = "error" if state == TaskState.FAULT else "warn" if state == TaskState.LOST else "ok"
         saved = self.setpoint_path or "(taught, unsaved)"
-        self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, "phase": self.task.phase,
+        self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, **self.stage.values(),
+                                                       "phase": self.task.phase,
                                                        "setpoint": saved if self.task.pick_setpoint else "none"})
 
     def on_shutdown(self) -> None:

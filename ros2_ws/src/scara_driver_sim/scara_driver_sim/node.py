@@ -33,7 +33,7 @@ from ibvs_common.image_conversion import to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.paths import package_share
-from ibvs_common.stamps import LatencyEstimate, seconds_to_stamp, stamp_to_seconds
+from ibvs_common.stamps import StageLatency, seconds_to_stamp, stamp_to_seconds
 from ibvs_core.errors import IbvsInputError
 from scara_description.kinematics import InvalidJointStateError, reorder_joint_state
 from scara_description.transforms import quaternion_from_matrix
@@ -102,7 +102,7 @@ class ScaraDriverNode(DriverCommands, Node):
         self._answer_ready = threading.Condition()
         self._running = threading.Event()
         self._lockstep_timeouts = 0
-        self.command_age = LatencyEstimate()
+        self.command_age = StageLatency("applied")
         self._frames = 0
         self._last_frame: list[tuple[object, object]] = []
         self._rtf = 0.0
@@ -374,7 +374,7 @@ class ScaraDriverNode(DriverCommands, Node):
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
             "acceleration_violations": c.acceleration_violations, "out_of_order_commands": c.out_of_order,
-            "command_age_ms": f"{1e3 * self.command_age.value:.2f}",
+            **self.command_age.values(),
             "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
             "suction_holding_part": self.world.suction_on})
 

@@ -24,6 +24,7 @@ from ibvs_common.image_conversion import ImageConversionError, from_image_msg, t
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
+from ibvs_common.stamps import StageLatency, stamp_to_seconds
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from stereo_camera.calibration_io import (
     CalibrationError,
@@ -99,6 +100,7 @@ class StereoCameraNode(Node):
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._camera_infos: dict[str, CameraInfo] = {}
         self._capture = None
+        self.stage = StageLatency("rectified")
         if self.source == "topics":
             self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
             for side in SIDES:
@@ -151,6 +153,7 @@ class StereoCameraNode(Node):
             self._rect_pubs[side].publish(to_image_msg(image, encoding, side_header))
             self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
         self.counters["pairs"] += 1
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(header.stamp))
 
     def _open(self) -> None:
         if self.source == "usb":
@@ -188,7 +191,7 @@ class StereoCameraNode(Node):
         level = "ok" if c["pairs"] and not c["camera_errors"] else "warn" if c["pairs"] else "error"
         message = "rectifying" if c["pairs"] else c["last_error"] or "waiting for images"
         self._diagnostics.publish(level, message, {"source": self.source, "rectified_pair_id": self.pair_id,
-                                                   **c})
+                                                   **c, **self.stage.values()})
 
     def on_shutdown(self) -> None:
         """Release the cameras."""

@@ -27,7 +27,7 @@ from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_predicti
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_FRAME
-from ibvs_common.stamps import LatencyEstimate, stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, StageLatency, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -78,6 +78,7 @@ class TargetPredictorNode(Node):
         self.tracker: TableTracker | None = None
         self.history = JointHistory()
         self.latency = LatencyEstimate()
+        self.stage = StageLatency("prediction")
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
         self._compute_times: list[float] = []
@@ -169,6 +170,7 @@ class TargetPredictorNode(Node):
             prediction = untracked
             report = None
         self._prediction_pub.publish(to_prediction_cloud(prediction, msg.header))
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - t)
         self.counters["frames"] += 1
         if report is not None:
             self.counters["rejected_outliers"] += report.rejected
@@ -185,7 +187,8 @@ class TargetPredictorNode(Node):
                   "resets": tracker.reset_count if tracker else 0, "features": tracker.count if tracker else 0,
                   "latency_s": f"{self.latency.value:.4f}",
                   "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency.value:.4f}",
-                  "compute_us_median": f"{1e6 * float(np.median(times)):.0f}" if times else "n/a"}
+                  "compute_us_median": f"{1e6 * float(np.median(times)):.0f}" if times else "n/a",
+                  **self.stage.values()}
         if tracker is None or self.counters["frames"] == 0:
             self._diagnostics.publish("warn", "waiting for features, joint states and camera_info", values)
         elif self.estimator != "none" and self.last_frame["tracked"] == 0:
