@@ -58,6 +58,7 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
                      (*sim, "-p", "time_mode:=realtime", "-p", "follow_joint_states:=true")))
 
 
+STAGES = ("raw", "rectified", "features", "prediction", "command")
 FIRMWARES = {"emulator": "scara_driver_sim.firmware_emulator", "avr": "scara_driver_sim.firmware_sim"}
 ENABLE_AT_S = 1.0
 
@@ -158,6 +159,8 @@ class Monitor:
         self.converged_step: dict[str, str] = {}
         self.image_wall: dict[tuple[int, int], float] = {}
         self.latencies: list[float] = []
+        self.arrivals: dict[str, dict[tuple[int, int], float]] = {stage: {} for stage in STAGES}
+        self.stage_reports: dict[str, dict[str, str]] = {}
         self.features = 0
         self.depths: list[float] = []
         self.steps: list[tuple[float, float, float, float]] = []
@@ -175,6 +178,9 @@ class Monitor:
         node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
         node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, 50)
         node.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+        node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
+                                 qos_profile_sensor_data)
+        node.create_subscription(PointCloud2, "/target/prediction", lambda m: self._arrived("prediction", m), 10)
 
     def _on_status(self, msg) -> None:
         if not self.status or self.status[-1][1] != msg.data:
@@ -229,16 +235,41 @@ class Monitor:
         self.limited.append(self.last_step["limited_by"] + ":" + self.last_step["position_limited"])
         self.step_velocities.append([float(v) for v in self.last_step["qdot"].split()])
 
+    def _arrived(self, stage: str, msg) -> None:
+        self.arrivals[stage][stamp_key(msg.header.stamp)] = time.monotonic()
+
+    def stage_latencies(self) -> dict:
+        """Per frame, the wall time between the arrivals here of consecutive stages' messages of that frame
+        (every stage crosses one DDS hop to this node, so the differences are the stages' own times plus their
+        input hop): median, p99 and max in ms, and the frames that reached each stage."""
+        result = {}
+        chain = [stage for stage in STAGES if self.arrivals[stage]]
+        for earlier, later in zip(chain, chain[1:]):
+            deltas = [self.arrivals[later][k] - t for k, t in self.arrivals[earlier].items() if k in self.arrivals[later]]
+            if deltas:
+                result[f"{earlier} -> {later}"] = latency_figures(deltas) | {"max": 1e3 * max(deltas)}
+        first, last = self.arrivals["raw"], self.arrivals["command"]
+        totals = [last[k] - t for k, t in first.items() if k in last]
+        if totals:
+            result["raw -> command"] = latency_figures(totals) | {"max": 1e3 * max(totals)}
+        result["frames"] = {stage: len(self.arrivals[stage]) for stage in STAGES}
+        return result
+
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
+            ages = {kv.key: kv.value for kv in status.values if "_age_ms_" in kv.key}
+            if ages:
+                self.stage_reports[status.name] = ages
             if status.name.startswith("target_predictor"):
                 self.predictor_status.append({"t": f"{self.sim_time:.2f}", "message": status.message,
                                               **{kv.key: kv.value for kv in status.values}})
 
     def _on_image(self, msg) -> None:
         self.image_wall[stamp_key(msg.header.stamp)] = time.monotonic()
+        self._arrived("raw", msg)
 
     def _on_command(self, msg) -> None:
+        self._arrived("command", msg)
         sent = self.image_wall.pop(stamp_key(msg.header.stamp), None)
         if sent is not None:
             self.latencies.append(time.monotonic() - sent)
@@ -246,6 +277,7 @@ class Monitor:
     def _on_features(self, msg) -> None:
         from ibvs_common.feature_cloud import from_cloud
 
+        self._arrived("features", msg)
         self.features += 1
         features = from_cloud(msg)
         self.pixels_by_stamp[round(stamp_to_seconds(msg.header.stamp), 6)] = np.hstack([features.left, features.right])
@@ -409,6 +441,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     report["joint_limit_violations"] = monitor.joint_limit_violations()
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
+    report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
     fixture = load_scenario(scenario).fixture
     if monitor.target_pose is not None:
         p = monitor.target_pose.pose.position
@@ -459,6 +492,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
                    **_step_series(monitor, selected)}}
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
+    report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 

@@ -1,0 +1,74 @@
+"""The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy.
+
+Each run is one realtime ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
+``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps). The runner's observer stamps the arrival of each
+frame's messages (raw image, rectified image, features, prediction, command): the differences give the
+stages (each including its input's DDS hop), and the nodes' own ``<stage>_age_ms`` of /diagnostics add the
+driver's application. ``busy`` runs the same with another process spinning on one of the two cores. Printed:
+median, p99 and max per stage, the frames that got no command (dropped), and the tracking RMS.
+
+    python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from ibvs_common.ros_env import ros_environment
+from ibvs_core.files import write_atomically
+from ibvs_experiments.trial_metrics import json_ready
+
+SPIN = "while True: pass"
+
+
+def run(label: str, busy: bool, args: argparse.Namespace, domain_id: int) -> dict:
+    """One realtime tracking trial; its latency figures."""
+    out = args.out / label
+    env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log")}
+    spinner = subprocess.Popen([sys.executable, "-c", SPIN]) if busy else None
+    try:
+        subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
+                        "circular", "--estimator", "ca", "--small", "--time-mode", "realtime", "--renderer", "tiny",
+                        "--duration", str(args.duration), "--out", str(out)], env=env, capture_output=True,
+                       text=True, timeout=600)
+    finally:
+        if spinner is not None:
+            spinner.kill()
+            spinner.wait()
+    report = json.loads((out / "report.json").read_text())
+    stages = report.get("stage_latency_ms", {})
+    frames = stages.get("frames", {})
+    return {"label": label, "busy_core": busy, "stages": {k: v for k, v in stages.items() if k != "frames"},
+            "frames": frames, "dropped_frames": frames.get("raw", 0) - frames.get("command", 0),
+            "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
+            "node_reports": report.get("stage_reports", {}), "success": report.get("success")}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=36.0)
+    parser.add_argument("--out", type=Path, default=Path("results/latency_breakdown"))
+    parser.add_argument("--json", type=Path, default=Path("results/latency_breakdown.json"))
+    parser.add_argument("--domain-id", type=int, default=77)
+    args = parser.parse_args(argv)
+    results = [run("idle", False, args, args.domain_id), run("busy", True, args, args.domain_id + 1)]
+    for result in results:
+        print(f"\n{result['label']} ({'one core busy' if result['busy_core'] else 'idle'}): frames {result['frames']}, "
+              f"dropped {result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px")
+        print(f"  {'stage':28s} {'median':>8s} {'p99':>8s} {'max':>8s} (ms)")
+        for stage, figures in result["stages"].items():
+            print(f"  {stage:28s} {figures['median']:8.2f} {figures['p99']:8.2f} {figures['max']:8.2f}")
+        for node, ages in sorted(result["node_reports"].items()):
+            print(f"  {node}: " + ", ".join(f"{k} {v}" for k, v in ages.items() if k.endswith("median")))
+    write_atomically(args.json, json.dumps(json_ready({"runs": results}), indent=1))
+    print(f"\nlatency_breakdown: {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
