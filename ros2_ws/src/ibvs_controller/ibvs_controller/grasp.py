@@ -89,7 +89,7 @@ class GraspSettings:
     """Gains and tolerances of the approach."""
 
     gain: float = 6.0
-    descent_gain: float = 8.0
+    descent_gain: float = 25.0
     braking: float = 0.8
     descend_within: float = 0.04
     position_tolerance: float = 0.001

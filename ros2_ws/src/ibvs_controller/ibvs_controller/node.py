@@ -37,7 +37,7 @@ from ibvs_common.stereo_info import (
     subscribe_rectified_camera_info,
 )
 from ibvs_controller.control_law import ErrorIntegral
-from ibvs_controller.grasp import observe_part
+from ibvs_controller.grasp import GraspSettings, observe_part
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import (
     INTERACTION_AT,
@@ -114,7 +114,7 @@ class IbvsControllerNode(Node):
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture")),
             enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
-                                read_only=True)), kinematics=self.kinematics)
+                                read_only=True)), kinematics=self.kinematics, grasp_settings=self._grasp_settings())
         if self.setpoint_path and Path(self.setpoint_path).is_file():
             self.task.pick_setpoint = self._load_setpoint(self.setpoint_path)
         place_file = declare(self, "place_setpoint_file", "", "set-point on the fixture's marker (placing)")
@@ -145,6 +145,29 @@ class IbvsControllerNode(Node):
         self.create_service(Trigger, "ibvs/teach_setpoint", self._on_teach)
         self._diagnostics = DiagnosticsPublisher(self, "servo")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _grasp_settings(self) -> GraspSettings:
+        """The approach to the (moving) part: gains and tolerances (read-only parameters)."""
+        defaults = GraspSettings()
+        return GraspSettings(
+            gain=declare(self, "grasp_gain", defaults.gain, "gain of the tool's x, y, yaw following the part (1/s)",
+                         minimum=0.1, maximum=30.0, read_only=True),
+            descent_gain=declare(self, "grasp_descent_gain", defaults.descent_gain, "gain of the quill's descent to "
+                                 "the part (1/s; its speed is also bounded by braking within the acceleration limit)",
+                                 minimum=0.1, maximum=100.0, read_only=True),
+            descend_within=declare(self, "grasp_descend_within", defaults.descend_within, "the quill descends "
+                                   "fully once the tool is this close to over the part (m)", minimum=0.001,
+                                   maximum=0.2, read_only=True),
+            position_tolerance=declare(self, "grasp_position_tolerance", defaults.position_tolerance, "grip once "
+                                       "the tool is this close to over the part (m) ...", minimum=1e-4, maximum=0.01,
+                                       read_only=True),
+            height_tolerance=declare(self, "grasp_height_tolerance", defaults.height_tolerance, "... and this close "
+                                     "to the grasp height (m)", minimum=1e-4, maximum=0.01, read_only=True),
+            yaw_tolerance=declare(self, "grasp_yaw_tolerance", defaults.yaw_tolerance, "... and to its yaw (rad)",
+                                  minimum=1e-4, maximum=0.2, read_only=True),
+            yaw_blend=declare(self, "grasp_yaw_blend", defaults.yaw_blend, "how much each measured part yaw moves the "
+                              "estimate (0: keep the converged flange's yaw; > 0 follows a spinning part)",
+                              minimum=0.0, maximum=1.0, read_only=True))
 
     def _servo_settings(self) -> ServoSettings:
         return ServoSettings(**{name: self.get_parameter(name).value for name in SERVO_PARAMETERS})

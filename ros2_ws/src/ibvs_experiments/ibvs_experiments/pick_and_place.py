@@ -84,6 +84,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                   "-p", f"integral_gain:={args.integral_gain}"]
     if args.gain is not None:
         controller += ["-p", "adaptive_gain:=false", "-p", f"gain:={args.gain}"]
+    for parameter in args.controller_param or ():
+        controller += ["-p", parameter]
     spec = load_scenario(scenario)
     target = spec.part
     rig = ("-p", f"rig_baseline:={spec.camera.baseline}", "-p", f"rig_verge_angle:={spec.camera.verge_angle}")
@@ -540,6 +542,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--no-feedforward", dest="feedforward", action="store_false",
                         help="do not servo on the prediction (the estimator still runs)")
     parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
+    parser.add_argument("--controller-param", action="append", metavar="NAME:=VALUE",
+                        help="an ibvs_controller parameter for this trial (repeatable), e.g. grasp_descent_gain:=20")
     parser.add_argument("--no-latency-compensation", dest="latency_compensation", action="store_false",
                         help="the law on the image's error, the part predicted to the image time (horizon 0)")
     parser.add_argument("--gain", type=float, default=None,
