@@ -9,7 +9,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
   320x240);
 - ``tracking``: the circle, figure-eight and line with the EKF and the CA filter: tracking RMS (lockstep
-  640x480, realtime 320x240; the circle in realtime also without the latency compensation, to compare);
+  640x480; realtime 320x240 with the CA filter, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
   ArUco and round part (lockstep 320x240, EKF): success rate (ground truth: placed within 2 mm and 2 deg,
@@ -50,6 +50,7 @@ PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk
 TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
 CONVEYOR_PHASE_FRACTION = 0.3
 VERGED_ROW_TOLERANCE_PX = 3.0
+REALTIME_ESTIMATOR = "ca"
 
 
 @dataclass
@@ -94,8 +95,9 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                 for seed in seeds:
                     base = ["--task", "track", "--duration", "10", "--estimator", estimator]
                     trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480", name, seed, base))
-                    trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240", name, seed,
-                                        base + ["--small", "--time-mode", "realtime"], True))
+                    if estimator == REALTIME_ESTIMATOR:
+                        trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240", name, seed,
+                                            base + ["--small", "--time-mode", "realtime"], True))
         for seed in seeds:
             trials.append(Trial("tracking", "circular ca realtime 320x240, no latency compensation", "circular", seed,
                                 ["--task", "track", "--duration", "10", "--estimator", "ca", "--small", "--time-mode",
@@ -116,14 +118,19 @@ def plan(args: argparse.Namespace) -> list[Trial]:
     return trials
 
 
-def run(trial: Trial, index: int, out: Path, domain_base: int) -> Trial:
+def trial_folder(trial: Trial, out: Path) -> Path:
+    """Where a trial's files go."""
+    return out / "runs" / trial.group / trial.label.replace(" ", "_").replace(",", "") / f"seed_{trial.seed}"
+
+
+def run(trial: Trial, index: int, out: Path, domain_base: int, renderer: str) -> Trial:
     """Run one trial in its own folder and ROS domain; fill in its figures."""
-    folder = out / "runs" / trial.group / trial.label.replace(" ", "_").replace(",", "") / f"seed_{trial.seed}"
+    folder = trial_folder(trial, out)
     scenario = seeded_scenario(trial.scenario, trial.seed, folder)
     env = {**os.environ, **ros_environment(domain_id=domain_base + index % 100, log_dir=folder / "ros_log")}
     started = time.monotonic()
     subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--scenario", str(scenario),
-                    "--renderer", "tiny", "--out", str(folder), *trial.arguments], env=env, capture_output=True,
+                    "--renderer", renderer, "--out", str(folder), *trial.arguments], env=env, capture_output=True,
                    text=True, timeout=1200)
     report_file = folder / "report.json"
     report = json.loads(report_file.read_text()) if report_file.is_file() else {"success": False, "error": "no report"}
@@ -203,17 +210,27 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")
     parser.add_argument("--domain-base", type=int, default=120)
+    parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
+    parser.add_argument("--report-only", action="store_true",
+                        help="no trials: the figures of the trials already in OUT/runs (e.g. of an interrupted run)")
     parser.add_argument("--out", type=Path, default=Path("results/servo_targets"))
     args = parser.parse_args(argv)
     args.group = args.group or list(GROUPS)
     trials = [t for t in plan(args) if args.time_mode == "all" or t.realtime == (args.time_mode == "realtime")]
     lockstep = [t for t in trials if not t.realtime]
     realtime = [t for t in trials if t.realtime]
-    print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
-    with ThreadPoolExecutor(max_workers=args.workers) as pool:
-        list(pool.map(lambda item: run(item[1], item[0], args.out, args.domain_base), enumerate(lockstep)))
-    for index, trial in enumerate(realtime):
-        run(trial, len(lockstep) + index, args.out, args.domain_base)
+    if args.report_only:
+        trials = [t for t in trials if (trial_folder(t, args.out) / "report.json").is_file()]
+        for trial in trials:
+            folder = trial_folder(trial, args.out)
+            trial.result = figures(trial, json.loads((folder / "report.json").read_text()), folder)
+    else:
+        print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
+        with ThreadPoolExecutor(max_workers=args.workers) as pool:
+            list(pool.map(lambda item: run(item[1], item[0], args.out, args.domain_base, args.renderer),
+                          enumerate(lockstep)))
+        for index, trial in enumerate(realtime):
+            run(trial, len(lockstep) + index, args.out, args.domain_base, args.renderer)
     result = {"groups": summary(trials), "trials": [{"group": t.group, "label": t.label, "scenario": t.scenario,
                                                      "seed": t.seed, **t.result} for t in trials]}
     write_atomically(args.out / "servo_targets.json", json.dumps(json_ready(result), indent=1))
