@@ -6,8 +6,8 @@ ibvs_controller:
     interaction_at: current      # current | desired | mean
     gain: 0.8                    # constant lambda (1/s) when adaptive_gain is off (the old, slow behaviour)
     adaptive_gain: true          # ViSP: lambda(x) = (l0 - linf) exp(-l0' x / (l0 - linf)) + linf, x = ||e||_inf (px)
-    gain_at_zero: 6.0            # l0 (1/s): inside the delay's stability limit, docs/servo_tuning.md
-    gain_at_infinity: 4.0        # linf (1/s): far from the goal the velocity limits act anyway
+    gain_at_zero: 8.0            # l0 (1/s): inside the delay's stability limit, docs/servo_tuning.md
+    gain_at_infinity: 6.0        # linf (1/s): far from the goal the velocity limits act anyway
     gain_slope: 0.3              # l0' (1/(s px))
     damping: 0.0                 # damped least squares of J_T
     feedforward: false           # servo on /target/prediction: predicted features and their de/dt (Eq. 30)

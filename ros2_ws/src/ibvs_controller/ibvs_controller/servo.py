@@ -37,8 +37,8 @@ class ServoSettings:
     interaction_at: str = "current"
     gain: float = 0.8
     adaptive_gain: bool = True
-    gain_at_zero: float = 6.0
-    gain_at_infinity: float = 4.0
+    gain_at_zero: float = 8.0
+    gain_at_infinity: float = 6.0
     gain_slope: float = 0.3
     damping: float = 0.0
 
