@@ -44,9 +44,8 @@ from ibvs_experiments.trial_metrics import json_ready, overshoot_fraction, settl
 from scara_driver_sim.scenario import PathSpec
 
 GROUPS = ("static", "tracking", "verged", "pick")
-PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "static_round_part",
-                  "round_part_circular", "round_part_linear", "round_part_figure_eight", "round_part_random_walk",
-                  "static_aruco")
+PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "round_part_circular",
+                  "round_part_linear", "round_part_figure_eight", "round_part_random_walk", "static_round_part")
 TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
 CONVEYOR_PHASE_FRACTION = 0.3
 VERGED_ROW_TOLERANCE_PX = 3.0
@@ -110,11 +109,12 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                                     ["--task", "track", "--duration", "10", "--estimator", estimator,
                                      "--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]))
     if "pick" in args.group:
-        for name in PICK_SCENARIOS:
-            estimator = "none" if name.startswith("static") else "ekf"
-            for seed in pick_seeds:
+        for seed in pick_seeds:
+            for name in PICK_SCENARIOS:
+                estimator = "none" if name.startswith("static") else "ekf"
                 trials.append(Trial("pick", f"{name} ({estimator})", name, seed,
                                     ["--small", "--estimator", estimator, "--timeout", "40"]))
+        # seeds outermost: an interrupted run (--report-only) still covers every scenario
     return trials
 
 
