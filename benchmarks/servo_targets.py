@@ -123,11 +123,11 @@ def trial_folder(trial: Trial, out: Path) -> Path:
     return out / "runs" / trial.group / trial.label.replace(" ", "_").replace(",", "") / f"seed_{trial.seed}"
 
 
-def run(trial: Trial, index: int, out: Path, domain_base: int, renderer: str) -> Trial:
+def run(trial: Trial, index: int, out: Path, domains: range, renderer: str) -> Trial:
     """Run one trial in its own folder and ROS domain; fill in its figures."""
     folder = trial_folder(trial, out)
     scenario = seeded_scenario(trial.scenario, trial.seed, folder)
-    env = {**os.environ, **ros_environment(domain_id=domain_base + index % 100, log_dir=folder / "ros_log")}
+    env = {**os.environ, **ros_environment(domain_id=domains[index % len(domains)], log_dir=folder / "ros_log")}
     started = time.monotonic()
     subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--scenario", str(scenario),
                     "--renderer", renderer, "--out", str(folder), *trial.arguments], env=env, capture_output=True,
@@ -210,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")
     parser.add_argument("--domain-base", type=int, default=120)
+    parser.add_argument("--domain-count", type=int, default=100,
+                        help="ROS domain ids base .. base + count - 1, one per trial in turn (away from the tests' 1..101)")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--report-only", action="store_true",
                         help="no trials: the figures of the trials already in OUT/runs (e.g. of an interrupted run)")
@@ -227,10 +229,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
         with ThreadPoolExecutor(max_workers=args.workers) as pool:
-            list(pool.map(lambda item: run(item[1], item[0], args.out, args.domain_base, args.renderer),
-                          enumerate(lockstep)))
+            domains = range(args.domain_base, args.domain_base + args.domain_count)
+            list(pool.map(lambda item: run(item[1], item[0], args.out, domains, args.renderer), enumerate(lockstep)))
         for index, trial in enumerate(realtime):
-            run(trial, len(lockstep) + index, args.out, args.domain_base, args.renderer)
+            run(trial, len(lockstep) + index, args.out, domains, args.renderer)
     result = {"groups": summary(trials), "trials": [{"group": t.group, "label": t.label, "scenario": t.scenario,
                                                      "seed": t.seed, **t.result} for t in trials]}
     write_atomically(args.out / "servo_targets.json", json.dumps(json_ready(result), indent=1))
