@@ -131,7 +131,8 @@ class IbvsControllerNode(Node):
         self.q: np.ndarray | None = None
         self.last_features = None
         self.last_stamp: float | None = None
-        self.counters = {"steps": 0, "lost": 0, "faults": 0, "last_fault": ""}
+        self.counters = {"steps": 0, "lost": 0, "faults": 0, "stale_frames": 0, "last_fault": ""}
+        self.last_answer: np.ndarray | None = None
         self.last_step: dict[str, str] = {}
         self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
         self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, LATEST_FRAME)
@@ -206,10 +207,18 @@ class IbvsControllerNode(Node):
             self._answer(msg, from_prediction_cloud)
 
     def _answer(self, msg: PointCloud2, unpack) -> None:
+        """One frame's command. A frame seen again (a lockstep resend) gets the same answer, not a second step
+        of the task; an older frame than the last one (stale) gets none."""
         stamp = msg.header.stamp
         now = stamp_to_seconds(stamp)
+        if self.last_stamp is not None and now <= self.last_stamp:
+            if now == self.last_stamp and self.last_answer is not None:
+                self._publish_command(self.last_answer, stamp)
+            else:
+                self.counters["stale_frames"] += 1
+            return
         self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - now)
-        period = 1.0 / 30.0 if self.last_stamp is None or now <= self.last_stamp else now - self.last_stamp
+        period = 1.0 / 30.0 if self.last_stamp is None else now - self.last_stamp
         self.last_stamp = now
         velocity = np.zeros(4)
         try:
@@ -222,6 +231,7 @@ class IbvsControllerNode(Node):
             self._count_fault(str(exc))
             self.task.on_bad_input()
             self.get_logger().warn(f"zero command: {exc}", throttle_duration_sec=2.0)
+        self.last_answer = velocity
         self._publish_command(velocity, stamp)
         self._status_pub.publish(String(data=self.task.status))
 
