@@ -60,6 +60,8 @@ def bad_clouds():
     short.data = short.data[:-5]
     future = to_cloud(good, Header())
     future.header.stamp.sec = 2_000_000_000
+    for k, cloud in enumerate((nan, foreign, short)):
+        cloud.header.stamp.sec = k + 1  # one frame each: a frame seen again would just get its answer again
     return [nan, foreign, short, future]
 
 
@@ -115,6 +117,7 @@ def test_the_tracker_drops_images_of_a_wrong_encoding_or_size_and_stays_up(ros_e
                 image.publish(Image(header=header, height=480, width=w, encoding=encoding if side == 0 else "mono8",
                                     step=step if side == 0 else 640,
                                     data=bytes(size if side == 0 else 640 * 480)))
+            wait_until(probe, lambda: False, 0.3)  # one pair at a time: the tracker keeps only the newest image
 
         def total(key):
             return sum(int(kv.value) for d in diagnostics for s in d.status if s.name.startswith("feature_tracker")

@@ -116,9 +116,11 @@ class SafetyGate:
             self._received_at = None
 
     def clear_command(self) -> None:
-        """Forget the current command (zero velocity until the next one); the e-stop latch is untouched."""
+        """Forget the current command (zero velocity until the next one) and the output's ramp (the robot was put
+        at rest, e.g. by a sim reset); the e-stop latch is untouched."""
         with self._lock:
             self._command = np.zeros_like(self._command)
+            self._output = np.zeros_like(self._command)
             self._received_at = None
 
     def reject(self, reason: str) -> None:
