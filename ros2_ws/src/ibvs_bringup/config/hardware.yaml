@@ -2,7 +2,7 @@ description: real SCARA over the serial bridge and two USB cameras (calibration 
 use_sim_time: false
 nodes:
   - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0,
-     parameters: ['ibvs_controller:config/ibvs_controller.yaml']}
+     parameters: ['ibvs_controller:config/ibvs_controller.yaml'], arguments: ['-p', 'driver_delay_s:=0.05']}
   - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node, stop_rank: 1,
      parameters: ['scara_driver_sim:config/scara_driver.yaml'], arguments: ['-p', 'backend:=serial']}
   - {name: stereo_camera, package: stereo_camera, executable: stereo_camera_node,

@@ -136,15 +136,17 @@ class GraspApproach:
         """The goal flange pose (4x4, base frame) at time ``t``."""
         return _pose_matrix(self.part.at(t)) @ self.part_to_goal
 
-    def step(self, t: float, q: np.ndarray) -> GraspStep:
-        """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``."""
+    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf")) -> GraspStep:
+        """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``; both gains at
+        most ``max_gain`` (the loop's delay bounds them)."""
         s = self.settings
+        gain, descent_gain = min(s.gain, max_gain), min(s.descent_gain, max_gain)
         goal = self.goal(t)
         flange = self.kinematics.forward(q)
         planar_error = goal[:2, 3] - flange[:2, 3]
         yaw_error = _wrap(np.arctan2(goal[1, 0], goal[0, 0]) - np.arctan2(flange[1, 0], flange[0, 0]))
         distance = float(np.linalg.norm(planar_error))
-        twist = np.array([*self.part.velocity, 0.0]) + s.gain * np.array([*planar_error, yaw_error])
+        twist = np.array([*self.part.velocity, 0.0]) + gain * np.array([*planar_error, yaw_error])
         jacobian = self.kinematics.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]
         if abs(np.linalg.det(jacobian)) < 1e-9:
             raise IbvsInputError("the arm is singular (elbow straight): cannot follow the part")
@@ -153,7 +155,7 @@ class GraspApproach:
         allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
         travel = allowed * (flange[2, 3] - goal[2, 3])
         velocity, _ = self.limits.scale_into_velocity(velocity)
-        velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], s.descent_gain * abs(travel),
+        velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], descent_gain * abs(travel),
                                                 np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))
         height_error = abs(flange[2, 3] - goal[2, 3])
         reached = distance < s.position_tolerance and height_error < s.height_tolerance and \

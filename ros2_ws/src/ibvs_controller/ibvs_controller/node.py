@@ -45,6 +45,7 @@ from ibvs_controller.servo import (
     MONO_DEPTHS,
     ServoSettings,
     ServoStep,
+    delay_gain_cap,
     features_usable,
     servo_step,
 )
@@ -53,6 +54,7 @@ from ibvs_controller.task import ServiceRequest, SwitchTarget, Task, TaskInputs,
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import StereoFeatures, TargetPrediction
 from scara_description.camera import rectified_pair_id
+from scara_description.joint_history import JointHistory
 from scara_description.kinematics import InvalidJointStateError, reorder_joint_state
 
 SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "gain", "adaptive_gain",
@@ -129,6 +131,7 @@ class IbvsControllerNode(Node):
         self._pending: tuple[ServiceRequest, object] | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.q: np.ndarray | None = None
+        self.joint_history = JointHistory()
         self.last_features = None
         self.last_stamp: float | None = None
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "stale_frames": 0, "last_fault": ""}
@@ -194,9 +197,11 @@ class IbvsControllerNode(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         try:
-            self.q, _ = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+            self.q, qdot = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
         except InvalidJointStateError as exc:
             self._count_fault(str(exc))
+            return
+        self.joint_history.add(stamp_to_seconds(msg.header.stamp), self.q, np.zeros(4) if qdot is None else qdot)
 
     def _on_features(self, msg: PointCloud2) -> None:
         if not self.feedforward:
@@ -250,14 +255,17 @@ class IbvsControllerNode(Node):
             step = servo_step(features, setpoint, self.q, self.servo, self.kinematics, camera, baseline,
                               flange_to_rectified_left(self.rig, self.infos["left"]), period,
                               target_feature_velocity=feed_forward, integral_term=self.integral.term(size),
-                              horizon=self.horizon(), previous_velocity=self.task.last_command)
+                              horizon=self.horizon(), previous_velocity=self.task.last_command,
+                              max_gain=delay_gain_cap(self.horizon()))
             self.integral.add(step.error, period, step.command.limited_by != "none")
             return step
 
         part = None
         if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
-            base_t_camera = self.kinematics.forward(self.q) @ flange_to_rectified_left(self.rig, self.infos["left"])
+            q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
+            base_t_camera = self.kinematics.forward(self.q if q_then is None else q_then) @ \
+                flange_to_rectified_left(self.rig, self.infos["left"])
             observed = features
             if prediction is not None:
                 # the predictor's tracked features stand in for the measured ones while the part is out of view
@@ -265,7 +273,7 @@ class IbvsControllerNode(Node):
             part = observe_part(now, observed, base_t_camera, camera,
                                 None if prediction is None else prediction.velocity_left)
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
-                            ready=ready, period=period, part=part)
+                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()))
         step = self.task.step(inputs, servo)
         if not step.servo_active:
             self.integral.reset()

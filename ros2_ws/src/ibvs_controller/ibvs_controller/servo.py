@@ -69,6 +69,12 @@ class ServoStep:
     gain: float
 
 
+def delay_gain_cap(delay: float) -> float:
+    """The largest gain (1/s) of a proportional loop with a pure delay ``delay`` (s) that does not overshoot:
+    ``1 / (e delay)`` (the critically damped ``x' = -k x(t - delay)``); no cap without a delay."""
+    return float("inf") if delay <= 0.0 else 1.0 / (np.e * delay)
+
+
 def features_usable(features: StereoFeatures, settings: ServoSettings) -> np.ndarray:
     """Which features the law can use: matched ones (stereo, or mono with measured depth), else those
     seen in the left image (mono)."""
@@ -81,7 +87,7 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
                kinematics: ScaraKinematics, camera: PinholeCamera, baseline: float, flange_to_camera: np.ndarray,
                period: float, target_feature_velocity: np.ndarray | None = None,
                integral_term: np.ndarray | None = None, horizon: float = 0.0,
-               previous_velocity: np.ndarray | None = None) -> ServoStep:
+               previous_velocity: np.ndarray | None = None, max_gain: float = float("inf")) -> ServoStep:
     """Joint velocities for the current features (raises IbvsInputError when one is not usable);
     ``target_feature_velocity`` (Eq. 30) and ``integral_term`` (Eq. 31) are in the layout of ``error``.
 
@@ -89,7 +95,8 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     moment, ``e(t + h) = e(t) + J_T q_dot_prev h`` (Eq. 29 integrated over h for the camera's own motion), from
     the joint velocities already commanded (``previous_velocity``: a Smith-predictor-like compensation of the
     delay). The part's motion over the horizon is the target predictor's: its features are predicted at
-    the actuation time."""
+    the actuation time. The gain is at most ``max_gain`` (the loop's delay bounds it, see
+    :func:`delay_gain_cap`)."""
     if len(features.ids) != setpoint.count:
         raise IbvsInputError(f"{len(features.ids)} features but the set-point has {setpoint.count}")
     usable = features_usable(features, settings)
@@ -112,7 +119,7 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     if horizon > 0.0 and previous_velocity is not None:
         acting = error + horizon * (jacobian @ previous_velocity)
     point_errors = np.linalg.norm(error.reshape(-1, 2), axis=1)
-    gain = settings.gain_for(float(np.abs(acting).max()))
+    gain = min(settings.gain_for(float(np.abs(acting).max())), max_gain)
     law = IbvsControlLaw(JointLimits.from_kinematics(kinematics), gain=gain, damping=settings.damping)
     command = law.joint_velocity(jacobian, acting, q, period, target_feature_velocity=target_feature_velocity,
                                  integral_term=integral_term)

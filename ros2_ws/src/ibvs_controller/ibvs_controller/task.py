@@ -87,6 +87,7 @@ class TaskInputs:
     ready: bool
     period: float = 1.0 / 30.0
     part: PartObservation | None = None
+    max_gain: float = float("inf")
 
 
 @dataclass(frozen=True)
@@ -215,7 +216,7 @@ class Task:
         """GRASP:descend and GRASP:grip: follow the part; on reaching the grasp pose, ask for suction."""
         if inputs.part is not None:
             self.approach.observe(inputs.part)
-        step = self.approach.step(inputs.now, inputs.q)
+        step = self.approach.step(inputs.now, inputs.q, inputs.max_gain)
         if self.phase == "descend" and step.reached:
             self.suction_request = True
             self.set_state(TaskState.GRASP, "grip")

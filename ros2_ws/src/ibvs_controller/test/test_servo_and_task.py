@@ -97,3 +97,15 @@ def test_the_law_acts_on_the_error_at_the_actuation_time():
     change = np.linalg.norm(future.command.velocity - now.command.velocity)
     assert change > 0.01
     assert np.linalg.norm(compensated.command.velocity - future.command.velocity) < 0.05 * change
+
+
+def test_the_loops_delay_caps_the_gain():
+    from ibvs_controller.servo import delay_gain_cap
+
+    assert delay_gain_cap(0.0) == float("inf")
+    assert delay_gain_cap(0.1) == pytest.approx(1.0 / (np.e * 0.1))
+    points = table_square(KIN, RIG, Q_GOAL)
+    q = Q_GOAL + np.array([0.05, -0.04, -0.01, 0.06])
+    capped = servo_step(features_at(points, q), setpoint_of(points), q, ServoSettings(), KIN, RIG.camera, RIG.baseline,
+                        RIG.flange_to_left, 1.0 / 30.0, max_gain=delay_gain_cap(0.1))
+    assert capped.gain == pytest.approx(3.679, abs=1e-3)

@@ -59,6 +59,8 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
 
 
 STAGES = ("raw", "rectified", "features", "prediction", "command")
+SERIAL_DRIVER_DELAY_S = 0.05
+"""Command -> applied over the serial link (its 100 Hz cycle and pty buffering, docs/hardware.md)."""
 FIRMWARES = {"emulator": "scara_driver_sim.firmware_emulator", "avr": "scara_driver_sim.firmware_sim"}
 ENABLE_AT_S = 1.0
 
@@ -97,6 +99,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     # lockstep applies the answer to a frame at the frame's time + the scenario's latency: the exact horizon,
     # where the measured one would depend on when /clock reached the controller
     lookahead = ()
+    if args.backend == "serial":
+        controller += ["-p", f"driver_delay_s:={SERIAL_DRIVER_DELAY_S}"]
     if not args.latency_compensation:
         controller += ["-p", "actuation_horizon_s:=0.0"]
         lookahead = ("-p", "lookahead_s:=0.0")

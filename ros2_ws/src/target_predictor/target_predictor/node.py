@@ -36,9 +36,10 @@ from ibvs_common.stereo_info import (
 )
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import TargetPrediction
+from scara_description.joint_history import JointHistory
 from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
 from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
-from target_predictor.table_tracker import JointHistory, TableTracker
+from target_predictor.table_tracker import TableTracker
 
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
                         "forgetting", "max_rejections", "jerk_std")

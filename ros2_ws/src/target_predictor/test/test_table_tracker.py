@@ -4,9 +4,10 @@ import pytest
 
 from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
+from scara_description.joint_history import JointHistory
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
-from target_predictor.table_tracker import JointHistory, TableTracker
+from target_predictor.table_tracker import TableTracker
 
 CAMERA = PinholeCamera(622.0, 622.0, 320.0, 241.0)
 BASELINE = 0.06
