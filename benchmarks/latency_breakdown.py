@@ -1,11 +1,15 @@
-"""The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy.
+"""The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy, and
+the pipeline in separate processes against composed in one.
 
-Each run is one realtime ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
-``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps). The runner's observer stamps the arrival of each
-frame's messages (raw image, rectified image, features, prediction, command): the differences give the
-stages (each including its input's DDS hop), and the nodes' own ``<stage>_age_ms`` of /diagnostics add the
-driver's application. ``busy`` runs the same with another process spinning on one of the two cores. Printed:
-median, p99 and max per stage, the frames that got no command (dropped), and the tracking RMS.
+The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
+``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps): idle and busy, each with separate processes and
+composed (``--composed``). The lockstep runs are the same trial at 640x480 for ``--lockstep-duration`` sim
+seconds, separate and composed, for the image -> command latency without the realtime pacing. The runner's
+observer stamps the arrival of each frame's messages (raw image, rectified image, features, prediction,
+command): the differences give the stages (each including its input's DDS hop), and the nodes' own
+``<stage>_age_ms`` of /diagnostics add the driver's application. ``busy`` runs the same with another process
+spinning on one of the two cores. Printed: the image -> command latency, median, p99 and max per stage, the
+frames that got no command (dropped), and the tracking RMS.
 
     python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36]
 """
@@ -25,16 +29,17 @@ from ibvs_experiments.trial_metrics import json_ready
 SPIN = "while True: pass"
 
 
-def run(label: str, busy: bool, args: argparse.Namespace, domain_id: int) -> dict:
-    """One realtime tracking trial; its latency figures."""
+def run(label: str, busy: bool, composed: bool, realtime: bool, args: argparse.Namespace, domain_id: int) -> dict:
+    """One tracking trial; its latency figures."""
     out = args.out / label
     env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log")}
     spinner = subprocess.Popen([sys.executable, "-c", SPIN]) if busy else None
+    mode = ["--small", "--time-mode", "realtime", "--duration", str(args.duration)] if realtime else \
+        ["--time-mode", "lockstep", "--duration", str(args.lockstep_duration)]
     try:
         subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
-                        "circular", "--estimator", "ca", "--small", "--time-mode", "realtime", "--renderer", "tiny",
-                        "--duration", str(args.duration), "--out", str(out)], env=env, capture_output=True,
-                       text=True, timeout=600)
+                        "circular", "--estimator", "ca", "--renderer", "tiny", *mode, "--out", str(out)] +
+                       (["--composed"] if composed else []), env=env, capture_output=True, text=True, timeout=900)
     finally:
         if spinner is not None:
             spinner.kill()
@@ -42,7 +47,9 @@ def run(label: str, busy: bool, args: argparse.Namespace, domain_id: int) -> dic
     report = json.loads((out / "report.json").read_text())
     stages = report.get("stage_latency_ms", {})
     frames = stages.get("frames", {})
-    return {"label": label, "busy_core": busy, "stages": {k: v for k, v in stages.items() if k != "frames"},
+    return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime,
+            "image_to_command_ms": report.get("latency_ms", {}),
+            "stages": {k: v for k, v in stages.items() if k != "frames"},
             "frames": frames, "dropped_frames": frames.get("raw", 0) - frames.get("command", 0),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
             "node_reports": report.get("stage_reports", {}), "success": report.get("success")}
@@ -51,15 +58,22 @@ def run(label: str, busy: bool, args: argparse.Namespace, domain_id: int) -> dic
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=36.0)
+    parser.add_argument("--duration", type=float, default=36.0, help="sim seconds of each realtime run")
+    parser.add_argument("--lockstep-duration", type=float, default=10.0, help="sim seconds of each lockstep run")
     parser.add_argument("--out", type=Path, default=Path("results/latency_breakdown"))
     parser.add_argument("--json", type=Path, default=Path("results/latency_breakdown.json"))
     parser.add_argument("--domain-id", type=int, default=77)
     args = parser.parse_args(argv)
-    results = [run("idle", False, args, args.domain_id), run("busy", True, args, args.domain_id + 1)]
+    plan = [("lockstep_640_separate", False, False, False), ("lockstep_640_composed", False, True, False),
+            ("realtime_320_idle_separate", False, False, True), ("realtime_320_idle_composed", False, True, True),
+            ("realtime_320_busy_separate", True, False, True), ("realtime_320_busy_composed", True, True, True)]
+    results = [run(label, busy, composed, realtime, args, args.domain_id + k)
+               for k, (label, busy, composed, realtime) in enumerate(plan)]
     for result in results:
-        print(f"\n{result['label']} ({'one core busy' if result['busy_core'] else 'idle'}): frames {result['frames']}, "
-              f"dropped {result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px")
+        latency = result["image_to_command_ms"]
+        print(f"\n{result['label']}: image -> command median {latency.get('median', float('nan')):.1f} ms, p99 "
+              f"{latency.get('p99', float('nan')):.1f} ms; frames {result['frames']}, dropped "
+              f"{result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px")
         print(f"  {'stage':28s} {'median':>8s} {'p99':>8s} {'max':>8s} (ms)")
         for stage, figures in result["stages"].items():
             print(f"  {stage:28s} {figures['median']:8.2f} {figures['p99']:8.2f} {figures['max']:8.2f}")

@@ -4,12 +4,14 @@
 # 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators and the firmware
 #    link (JSON in results/);
 # 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
-# 3. the paper's Table 1: six cases x five scenarios x five seeds, and the parallel vs verged table
+# 3. the paper's Table 1: seven cases x five scenarios x five seeds, and the parallel vs verged table
 #    (results/table1/table1.md + figures; the longest step);
 # 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json);
 # 5. the fast-servo targets: static convergence, tracking, the fast verged figure-eight and the moving-part
 #    pick of both parts over ten arrival phases (results/servo_targets/servo_targets.json; ~2 h: lockstep
-#    trials two at a time, then the realtime ones alone).
+#    trials two at a time, then the realtime ones alone);
+# 6. the latency breakdown: separate processes vs composed, lockstep and realtime, idle and with one core busy
+#    (results/latency_breakdown.json).
 # Each step reports its own failures; the exit code is non-zero when any step failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,10 +32,11 @@ step firmware_link "$VENV/bin/python" benchmarks/firmware_link.py --json results
 step scaling "$VENV/bin/python" benchmarks/scaling.py --json results/scaling.json
 step pick_place_stereo "$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo
 step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono
-step table1 "$VENV/bin/ibvs_table1" --duration 14 --out results/table1
+step table1 "$VENV/bin/ibvs_table1" --out results/table1
 step fault_suite "$VENV/bin/ibvs_fault_suite" --short --out results/fault_suite
 step safety_trials "$VENV/bin/ibvs_safety_trials" --trials 100 --json results/safety_trials.json
 step servo_targets "$VENV/bin/python" benchmarks/servo_targets.py --out results/servo_targets
+step latency_breakdown "$VENV/bin/python" benchmarks/latency_breakdown.py --json results/latency_breakdown.json
 if [ ${#failed[@]} -gt 0 ]; then
   echo "benchmarks: failed steps: ${failed[*]}"
   exit 1

@@ -23,5 +23,8 @@ setup(
         'console_scripts': [
             'feature_tracker_node = feature_tracker.node:main'
         ],
+        'ibvs_components': [
+            'feature_tracker_node = feature_tracker.node:FeatureTrackerNode'
+        ],
     },
 )

@@ -21,7 +21,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'ibvs_launch = ibvs_bringup.launcher:main'
+            'ibvs_launch = ibvs_bringup.launcher:main',
+            'ibvs_composed = ibvs_bringup.composed:main'
         ],
     },
 )

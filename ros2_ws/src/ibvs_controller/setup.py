@@ -23,5 +23,8 @@ setup(
         'console_scripts': [
             'ibvs_controller_node = ibvs_controller.node:main'
         ],
+        'ibvs_components': [
+            'ibvs_controller_node = ibvs_controller.node:IbvsControllerNode'
+        ],
     },
 )

@@ -26,5 +26,8 @@ setup(
             'scara_firmware_emulator = scara_driver_sim.firmware_emulator:main',
             'scara_firmware_sim = scara_driver_sim.firmware_sim:main'
         ],
+        'ibvs_components': [
+            'scara_driver_node = scara_driver_sim.node:make_driver'
+        ],
     },
 )

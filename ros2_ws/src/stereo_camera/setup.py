@@ -24,5 +24,8 @@ setup(
             'stereo_camera_node = stereo_camera.node:main',
             'stereo_calibrate = stereo_camera.calibrate:main'
         ],
+        'ibvs_components': [
+            'stereo_camera_node = stereo_camera.node:StereoCameraNode'
+        ],
     },
 )

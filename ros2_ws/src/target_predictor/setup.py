@@ -23,5 +23,8 @@ setup(
         'console_scripts': [
             'target_predictor_node = target_predictor.node:main'
         ],
+        'ibvs_components': [
+            'target_predictor_node = target_predictor.node:TargetPredictorNode'
+        ],
     },
 )

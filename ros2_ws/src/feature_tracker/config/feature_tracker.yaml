@@ -15,3 +15,7 @@ feature_tracker:
     min_depth: 0.05              # m
     max_depth: 1.0               # m
     publish_debug_image: true
+    roi_search: true             # search a window around the last features (whole image when one is lost)
+    roi_margin_px: 24.0          # smallest margin of that window (px)
+    roi_margin_fraction: 0.5     # margin as a fraction of the features' extent
+    roi_full_search_every: 0     # frames between whole-image searches anyway (0: only when lost)

@@ -1,13 +1,17 @@
 """rclpy face of feature_tracker: rectified pairs in, matched and triangulated features out.
 
-Publishes ``/features/stereo`` (PointCloud2, fields of :mod:`ibvs_common.feature_cloud`, header = the
-left rectified image's), ``/features/debug_image`` (rgb8 overlay) and per-second ``/diagnostics``.
+Subscribes to the rectified greyscale pair (``stereo/*/image_rect``; ``image_rect_color`` for the colour
+blob target). Publishes ``/features/stereo`` (PointCloud2, fields of :mod:`ibvs_common.feature_cloud`, header =
+the left rectified image's), ``/features/debug_image`` (rgb8 overlay, drawn only while someone subscribes) and
+per-second ``/diagnostics``. Each image is searched in a window around the features it last held
+(:mod:`feature_tracker.region`), whole when they are lost.
 """
 from __future__ import annotations
 
 import time
 from collections import Counter
 from collections.abc import Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -19,10 +23,11 @@ from sensor_msgs.msg import Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
-from feature_tracker.targets import TARGET_MODELS, ArucoTarget, make_target
+from feature_tracker.region import RegionOfInterestDetector, RegionSettings
+from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
+from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_grey, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
@@ -36,19 +41,18 @@ TRACK_CHOICES = ("part", "fixture")
 SIDES = ("left", "right")
 
 
-def to_grey_and_bgr(image: np.ndarray, encoding: str) -> tuple[np.ndarray, np.ndarray]:
-    """Greyscale and BGR views of an image of a supported encoding."""
+def to_bgr(image: np.ndarray, encoding: str) -> np.ndarray:
+    """The BGR view of an image of a supported encoding."""
     if encoding == "mono8":
-        return image, cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-    bgr = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if encoding == "rgb8" else image
-    return cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY), bgr
+        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
+    return cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if encoding == "rgb8" else image
 
 
 class FeatureTrackerNode(Node):
     """Detects the target in both rectified images, matches and triangulates its features."""
 
-    def __init__(self) -> None:
-        super().__init__("feature_tracker")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("feature_tracker", **node_options)
         model = declare(self, "target_model", "aruco", "target model", choices=TARGET_MODELS, read_only=True)
         parameters = {
             "aruco": lambda: {"dictionary": declare(self, "aruco_dictionary", "DICT_4X4_50", "ArUco/AprilTag dictionary",
@@ -72,6 +76,17 @@ class FeatureTrackerNode(Node):
         track = declare(self, "track", "part", "what to follow: the part (its target model) or the fixture's "
                         "marker (changeable at run time: the controller switches to place)", choices=TRACK_CHOICES)
         self.target = self.fixture_target if track == "fixture" else self.part_target
+        self.region = RegionSettings(
+            margin_px=declare(self, "roi_margin_px", 24.0, "smallest margin of the search window around the last "
+                              "features (px)", minimum=0.0, maximum=1000.0, read_only=True),
+            margin_fraction=declare(self, "roi_margin_fraction", 0.5, "margin as a fraction of the features' extent",
+                                    minimum=0.0, maximum=10.0, read_only=True),
+            full_search_every=declare(self, "roi_full_search_every", 0, "search the whole image every N frames "
+                                      "anyway (0: only when the window loses a feature)", minimum=0, maximum=100000,
+                                      read_only=True))
+        self.use_windows = declare(self, "roi_search", True, "search a window around the last features (whole "
+                                   "image when lost); false: every image whole", read_only=True)
+        self._detectors = self._make_detectors()
         self.add_on_set_parameters_callback(self._on_parameters)
         self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
         self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
@@ -81,14 +96,17 @@ class FeatureTrackerNode(Node):
                                   maximum=20.0),
             min_depth=declare(self, "min_depth", 0.05, "nearest accepted depth (m)", minimum=0.01, maximum=5.0),
             max_depth=declare(self, "max_depth", 1.0, "farthest accepted depth (m)", minimum=0.02, maximum=20.0))
-        self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image")
+        self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image (drawn only "
+                                     "while someone subscribes)")
         self._stats: Counter = Counter()
         self._times: list[float] = []
         self.stage = StageLatency("features")
         self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
+        self.needs_colour = isinstance(self.part_target, BlobTarget)
+        stream = "image_rect_color" if self.needs_colour else "image_rect"
         for side in SIDES:
-            self.create_subscription(Image, f"stereo/{side}/image_rect", lambda m, s=side: self._sync.add(s, m),
+            self.create_subscription(Image, f"stereo/{side}/{stream}", lambda m, s=side: self._sync.add(s, m),
                                      LATEST_IMAGE)
         self._cloud_pub = self.create_publisher(PointCloud2, "features/stereo", 10)
         self._debug_pub = self.create_publisher(Image, "features/debug_image", qos_profile_sensor_data)
@@ -108,31 +126,43 @@ class FeatureTrackerNode(Node):
             elif parameter.name == "track":
                 self.target = self.fixture_target if parameter.value == "fixture" else self.part_target
                 self.get_logger().info(f"now following the {parameter.value}")
+        self._detectors = self._make_detectors()
         return SetParametersResult(successful=True)
 
+    def _make_detectors(self) -> dict[str, RegionOfInterestDetector] | None:
+        """Fresh search windows for the current target (the first frame is searched whole)."""
+        return {side: RegionOfInterestDetector(self.target, self.region) for side in SIDES} if self.use_windows \
+            else None
 
     def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
         started = time.perf_counter()
         if set(self._infos) != set(SIDES):
             self._stats["waiting_for_camera_info"] += 1
             return
+        debug = self.publish_debug and self._debug_pub.get_subscription_count() > 0
         try:
-            views = [to_grey_and_bgr(from_image_msg(m), m.encoding) for m in (left_msg, right_msg)]
+            images = [(from_image_msg(m), m.encoding) for m in (left_msg, right_msg)]
+            greys = [to_grey(image, encoding) for image, encoding in images]
+            colours = [to_bgr(image, encoding) if self.needs_colour or (debug and side == "left") else None
+                       for side, (image, encoding) in zip(SIDES, images)]
         except ImageConversionError as exc:
             self._stats["bad_image"] += 1
             self.get_logger().warn(f"pair dropped: {exc}", throttle_duration_sec=2.0)
             return
-        if views[0][0].shape != views[1][0].shape:
+        if greys[0].shape != greys[1].shape:
             self._stats["size_mismatch"] += 1
             return
         left_info, right_info = self._infos["left"], self._infos["right"]
         try:
-            camera, baseline = rectified_pair(left_info, right_info, views[0][0].shape[1], views[0][0].shape[0])
+            camera, baseline = rectified_pair(left_info, right_info, greys[0].shape[1], greys[0].shape[0])
         except IbvsInputError:
             self._stats["no_baseline_in_camera_info"] += 1
             return
-        left_px, right_px = (self.target.detect(preprocess(grey, self.denoise, self.sharpen), bgr)
-                             for grey, bgr in views)
+        detectors = self._detectors or {side: self.target for side in SIDES}
+        left_px, right_px = (detectors[side].detect(preprocess(grey, self.denoise, self.sharpen), bgr)
+                             for side, grey, bgr in zip(SIDES, greys, colours))
+        if self._detectors:
+            self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._cloud_pub.publish(to_cloud(features, left_msg.header))
         self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp))
@@ -140,8 +170,8 @@ class FeatureTrackerNode(Node):
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())
         self._times.append(time.perf_counter() - started)
-        if self.publish_debug:
-            self._debug_pub.publish(to_image_msg(self._overlay(views[0][1], features, left_px), "rgb8",
+        if debug:
+            self._debug_pub.publish(to_image_msg(self._overlay(colours[0], features, left_px), "rgb8",
                                                  left_msg.header))
 
     def _overlay(self, bgr: np.ndarray, features, detected: np.ndarray) -> np.ndarray:

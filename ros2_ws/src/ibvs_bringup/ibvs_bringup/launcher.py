@@ -8,6 +8,10 @@ Ctrl-C / SIGTERM / ``--duration`` stops them in rank order (the controller first
 zero command, then the driver, which stops the robot). Exit code 1 when a node dies or fails to start (a
 node that exits during start-up ends the launch at once), 2 on a bad profile.
 
+A profile with ``composed: true`` (or ``--composed``) runs every node that its package registers as a
+component in one ``ibvs_composed`` process under one executor (:mod:`ibvs_bringup.composed`), with the same
+names, topics and parameters; other nodes (tools) keep their own processes.
+
 ``--namespace cell1`` pushes every node into ``/cell1``: their relative topics and services follow
 (``/cell1/features/stereo``, ``/cell1/joint_states``), ``/diagnostics`` stays global (its statuses carry
 the nodes' full names), and ``/clock`` is remapped to ``/cell1/clock`` so that two simulated cells in one
@@ -16,6 +20,8 @@ domain each keep their own simulated time.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import os
 import signal
 import sys
@@ -50,15 +56,19 @@ class NodeSpec:
     arguments: tuple[str, ...] = ()
 
     def command(self, use_sim_time: bool, namespace: str = "") -> list[str]:
-        """Command line with ``--ros-args``: node name (and namespace, with ``/clock`` in it), parameter
-        files, then ``use_sim_time`` and the extra arguments (rcl gives a ``-p`` given before a parameter file a
-        lower precedence than the file's node entries, so every ``-p`` comes after the files)."""
-        command = [find_executable(self.package, self.executable), "--ros-args", "-r", f"__node:={self.name}"]
+        """Command line: the executable and its :meth:`ros_arguments`."""
+        return [find_executable(self.package, self.executable), *self.ros_arguments(use_sim_time, namespace)]
+
+    def ros_arguments(self, use_sim_time: bool, namespace: str = "") -> list[str]:
+        """``--ros-args``: node name (and namespace, with ``/clock`` in it), parameter files, then
+        ``use_sim_time`` and the extra arguments (rcl gives a ``-p`` given before a parameter file a lower
+        precedence than the file's node entries, so every ``-p`` comes after the files)."""
+        arguments = ["--ros-args", "-r", f"__node:={self.name}"]
         if namespace:
-            command += ["-r", f"__ns:={namespace}", "-r", f"/clock:={namespace}/clock"]
+            arguments += ["-r", f"__ns:={namespace}", "-r", f"/clock:={namespace}/clock"]
         for reference in self.parameters:
-            command += ["--params-file", str(resolve_package_file(reference))]
-        return command + ["-p", f"use_sim_time:={'true' if use_sim_time else 'false'}", *self.arguments]
+            arguments += ["--params-file", str(resolve_package_file(reference))]
+        return arguments + ["-p", f"use_sim_time:={'true' if use_sim_time else 'false'}", *self.arguments]
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,7 @@ class Profile:
     description: str
     use_sim_time: bool
     nodes: tuple[NodeSpec, ...] = field(default_factory=tuple)
+    composed: bool = False
 
 
 def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Profile:
@@ -76,8 +87,8 @@ def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Prof
     listed = "[" + ", ".join(f"'{t}'" for t in topics) + "]"
     recorder = NodeSpec("ibvs_recorder", "ibvs_tools", "ibvs_record", (), 3,
                         ("-p", f"topics:={listed}", "-p", f"output:={Path(output).resolve()}"))
-    return Profile(profile.name, profile.description + f", recording to {output}", profile.use_sim_time,
-                   profile.nodes + (recorder,))
+    return dataclasses.replace(profile, description=profile.description + f", recording to {output}",
+                               nodes=profile.nodes + (recorder,))
 
 
 def record_topics(value: str) -> list[str]:
@@ -113,7 +124,8 @@ def load_profile(name_or_path: str) -> Profile:
                                arguments=tuple(str(a) for a in n.get("arguments", ())))
                       for n in data["nodes"])
         return Profile(name=path.stem, description=str(data.get("description", "")),
-                       use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes)
+                       use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes,
+                       composed=bool(data.get("composed", False)))
     except FileNotFoundError as exc:
         raise ProfileError(f"profile {name_or_path!r} not found ({path})") from exc
     except (KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
@@ -159,13 +171,27 @@ class Pipeline:
 
     def __enter__(self) -> Pipeline:
         try:
-            for spec in self.profile.nodes:
-                command = spec.command(self.profile.use_sim_time, self.namespace)
+            for spec, command in self.commands():
                 self.processes.append((spec, ManagedProcess(spec.name, command, self.env, output=self.output)))
         except BaseException:
             self.stop()
             raise
         return self
+
+    def commands(self) -> list[tuple[NodeSpec, list[str]]]:
+        """One command per process: every node alone, or (composed) the registered components together in
+        stop-rank order, as one ``composed`` process of the lowest rank among them, and the others alone."""
+        from ibvs_bringup.composed import registered_components
+
+        sim_time, namespace = self.profile.use_sim_time, self.namespace
+        composable = registered_components() if self.profile.composed else {}
+        members = sorted((s for s in self.profile.nodes if s.executable in composable), key=lambda s: s.stop_rank)
+        commands = [(spec, spec.command(sim_time, namespace)) for spec in self.profile.nodes if spec not in members]
+        if members:
+            nodes = [[spec.executable, spec.ros_arguments(sim_time, namespace)] for spec in members]
+            composed = NodeSpec("composed", "ibvs_bringup", "ibvs_composed", stop_rank=members[0].stop_rank)
+            commands.insert(0, (composed, [find_executable("ibvs_bringup", "ibvs_composed"), json.dumps(nodes)]))
+        return commands
 
     def __exit__(self, *_: object) -> None:
         self.stop()
@@ -199,7 +225,8 @@ def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict
         signal.signal(signum, lambda *_: stop.set())
     pipeline = Pipeline(profile, env, namespace=namespace)
     print(f"ibvs_launch: profile {profile.name} ({profile.description}), ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, "
-          f"namespace {pipeline.namespace or '/'}, logs in {env['ROS_LOG_DIR']}", flush=True)
+          f"namespace {pipeline.namespace or '/'}, {'composed' if profile.composed else 'one process per node'}, "
+          f"logs in {env['ROS_LOG_DIR']}", flush=True)
     exit_code = 0
     with pipeline:
         missing = wait_for_graph(pipeline.node_names, wait_timeout, abort=lambda: bool(pipeline.dead()))
@@ -233,12 +260,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a fresh one)")
     parser.add_argument("--log-dir", default=None, help="ROS_LOG_DIR for all nodes")
     parser.add_argument("--namespace", default="", help="run every node under this namespace (e.g. cell1)")
+    parser.add_argument("--composed", action="store_true",
+                        help="the pipeline's nodes in one process under one executor (as the profile's composed: true)")
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to MCAP: 'default' or comma-separated topics")
     parser.add_argument("--record-file", type=Path, default=None, help="MCAP file (default recording_<time>.mcap)")
     args = parser.parse_args(argv)
     try:
         profile = load_profile(args.profile)
+        if args.composed:
+            profile = dataclasses.replace(profile, composed=True)
         if args.record:
             profile = with_recorder(profile, record_topics(args.record),
                                     args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))

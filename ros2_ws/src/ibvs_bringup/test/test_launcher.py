@@ -1,10 +1,15 @@
-"""The launcher: a node that exits during start-up ends the launch at once, and namespaced cells do not mix."""
+"""The launcher: a node that exits during start-up ends the launch at once, namespaced cells do not mix, and
+a composed profile runs the pipeline in one process."""
+import dataclasses
+import json
 import subprocess
 import sys
 import time
 
 import pytest
 
+from ibvs_bringup.composed import CompositionError, node_makers, parse_nodes
+from ibvs_bringup.launcher import Pipeline, load_profile, with_recorder
 from ibvs_common.processes import ManagedProcess
 from ibvs_testing import wait_for_nodes, wait_until
 
@@ -31,16 +36,39 @@ def test_a_missing_profile_is_one_line_and_exit_code_2(ros_env, tmp_path):
     assert result.stderr.strip().startswith("ibvs_launch: profile") and "not found" in result.stderr
 
 
-def launch(ros_env, tmp_path, namespace):
+def test_a_composed_profile_is_one_process_of_the_components_in_stop_order_and_the_tools_alone(tmp_path):
+    profile = with_recorder(dataclasses.replace(load_profile("sim_moving"), composed=True), ["/joint_states"],
+                            tmp_path / "r.mcap")
+    commands = Pipeline(profile, {}, namespace="cell1").commands()
+    assert [spec.name for spec, _ in commands] == ["composed", "ibvs_recorder"]
+    composed_spec, command = commands[0]
+    assert composed_spec.stop_rank == 0 and command[0].endswith("ibvs_composed")
+    nodes = parse_nodes(command[1])
+    assert [executable for executable, _ in nodes] == ["ibvs_controller_node", "scara_driver_node",
+                                                       "stereo_camera_node", "feature_tracker_node",
+                                                       "target_predictor_node"]
+    controller_arguments = nodes[0][1]
+    assert controller_arguments[:3] == ["--ros-args", "-r", "__node:=ibvs_controller"]
+    assert "__ns:=/cell1" in controller_arguments and "feedforward:=true" in controller_arguments
+    separate = Pipeline(load_profile("sim_moving"), {}).commands()
+    assert [spec.name for spec, _ in separate] == [spec.name for spec in load_profile("sim_moving").nodes]
+    with pytest.raises(CompositionError):
+        node_makers([("ibvs_record", [])])
+    with pytest.raises(CompositionError):
+        parse_nodes(json.dumps({"not": "a list"}))
+
+
+def launch(ros_env, tmp_path, namespace, *extra):
     return ManagedProcess(namespace, [sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "sim_static",
-                                      "--namespace", namespace, "--log-dir", str(tmp_path / namespace)], ros_env)
+                                      "--namespace", namespace, "--log-dir", str(tmp_path / namespace), *extra],
+                          ros_env)
 
 
 @pytest.mark.e2e
 def test_two_namespaced_cells_share_a_domain_without_crosstalk(ros_env, probe, tmp_path):
     from sensor_msgs.msg import PointCloud2
 
-    cells = [launch(ros_env, tmp_path, name) for name in ("cell1", "cell2")]
+    cells = [launch(ros_env, tmp_path, "cell1"), launch(ros_env, tmp_path, "cell2", "--composed")]
     features = {"cell1": [], "cell2": []}
     for name, received in features.items():
         probe.create_subscription(PointCloud2, f"/{name}/features/stereo", received.append, 10)
@@ -58,6 +86,11 @@ def test_two_namespaced_cells_share_a_domain_without_crosstalk(ros_env, probe, t
         for topic in ("/joint_states", "/clock", "/features/stereo", "/scara/joint_velocity_cmd"):
             assert probe.count_publishers(topic) == 0 and probe.count_subscribers(topic) == 0, topic
         assert "/diagnostics" in topics, "diagnostics stay global"
+        assert any("one process per node" in line for line in cells[0].lines)
+        assert any("namespace /cell2, composed" in line for line in cells[1].lines)
+        prefixes = [{line.split("]")[0] + "]" for line in cell.lines if line.startswith("[")} for cell in cells]
+        assert "[composed]" not in prefixes[0] and "[scara_driver]" in prefixes[0]
+        assert "[composed]" in prefixes[1] and not prefixes[1] & {f"[{n}]" for n in NODES}, prefixes[1]
     finally:
         for cell in cells:
             cell.stop()

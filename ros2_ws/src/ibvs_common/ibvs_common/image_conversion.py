@@ -1,6 +1,7 @@
 """sensor_msgs/Image <-> numpy, for the encodings the product uses (the project's own small cv_bridge)."""
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
@@ -31,7 +32,8 @@ def to_image_msg(array: np.ndarray, encoding: str, header: Header | None = None)
 
 
 def from_image_msg(msg: Image) -> np.ndarray:
-    """The pixels of an Image message as an HxW or HxWxC array (a copy)."""
+    """The pixels of an Image message as an HxW or HxWxC array: read-only, and a view of the message's data
+    (no copy) when its rows are packed and its byte order is the machine's."""
     if msg.encoding not in ENCODINGS:
         raise ImageConversionError(f"unsupported encoding {msg.encoding!r}; supported: {sorted(ENCODINGS)}")
     dtype, channels = ENCODINGS[msg.encoding]
@@ -39,7 +41,18 @@ def from_image_msg(msg: Image) -> np.ndarray:
     if msg.width == 0 or msg.height == 0 or msg.step < row_bytes or len(msg.data) < msg.step * msg.height:
         raise ImageConversionError(f"image {msg.width}x{msg.height} step {msg.step} with {len(msg.data)} bytes "
                                    f"is inconsistent for {msg.encoding}")
-    rows = np.frombuffer(bytes(msg.data), dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
-    pixels = rows[:, :row_bytes].copy().view(np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<"))
+    rows = np.frombuffer(msg.data, dtype=np.uint8, count=msg.step * msg.height).reshape(msg.height, msg.step)
+    packed = rows[:, :row_bytes] if msg.step == row_bytes else rows[:, :row_bytes].copy()
+    pixels = packed.view(np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<"))
     shape = (msg.height, msg.width) if channels == 1 else (msg.height, msg.width, channels)
-    return pixels.reshape(shape).astype(dtype)
+    image = pixels.reshape(shape).astype(dtype, copy=False)
+    image.flags.writeable = False
+    return image
+
+
+def to_grey(image: np.ndarray, encoding: str) -> np.ndarray:
+    """The greyscale of an 8-bit image of ``encoding`` (mono8 as it is)."""
+    conversions = {"mono8": None, "rgb8": cv2.COLOR_RGB2GRAY, "bgr8": cv2.COLOR_BGR2GRAY}
+    if encoding not in conversions:
+        raise ImageConversionError(f"no greyscale of {encoding!r} images; one of {sorted(conversions)}")
+    return image if conversions[encoding] is None else cv2.cvtColor(image, conversions[encoding])

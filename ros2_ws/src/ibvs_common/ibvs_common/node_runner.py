@@ -35,30 +35,39 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -
     of its range or of the wrong type (rclpy's ``ParameterException``) ends the process with one clear line
     on stderr and exit code 2 instead of a traceback.
     """
+    return run_nodes([make_node], args)
+
+
+def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process, spun by one executor; they are created in order
+    and shut down in the same order (``on_shutdown`` of each while the context is still valid)."""
     apply_ros_environment()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    node = None
+    nodes: list[Node] = []
     executor = SingleThreadedExecutor()
     try:
         try:
-            node = make_node()
+            for make_node in makers:
+                nodes.append(make_node())
         except (IbvsInputError, ParameterException) as exc:
             print(f"start-up failed: {exc}", file=sys.stderr, flush=True)
             return STARTUP_ERROR_EXIT_CODE
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     except ExternalShutdownException:
         pass
     finally:
-        if node is not None:
+        for node in nodes:
             on_shutdown = getattr(node, "on_shutdown", None)
             if on_shutdown is not None and rclpy.ok():
                 on_shutdown()
-            executor.shutdown()
+        executor.shutdown()
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

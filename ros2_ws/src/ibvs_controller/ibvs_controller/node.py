@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -64,8 +65,8 @@ SERVO_PARAMETERS = ("mode", "mono_depth", "constant_depth", "interaction_at", "g
 class IbvsControllerNode(Node):
     """Stereo / monocular IBVS of the SCARA with set-point teaching and the pick-and-place task."""
 
-    def __init__(self) -> None:
-        super().__init__("ibvs_controller")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("ibvs_controller", **node_options)
         self.kinematics = declare_kinematics(self)
         servo = ServoSettings()
         declare(self, "mode", servo.mode, "stereo or mono IBVS", choices=MODES)

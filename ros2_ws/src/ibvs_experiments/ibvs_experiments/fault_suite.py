@@ -22,8 +22,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ibvs_core.files import write_atomically
-from ibvs_experiments.pick_and_place import build_parser, run_trial
+from ibvs_experiments.pick_and_place import build_parser, run_trial, stop_on_sigterm
 from ibvs_experiments.trial_metrics import json_ready
+from target_predictor.estimators import ESTIMATORS
 
 CASES = {
     "frame_drops_20pct": (("drop_rate=0.2",), "realtime", "servo goes on between frames; converges"),
@@ -82,13 +83,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--case", action="append", choices=tuple(CASES), help="repeatable; default: all")
     parser.add_argument("--short", action="store_true", help=f"the CI form: {', '.join(SHORT)}")
     parser.add_argument("--scenario", default="static_aruco")
-    parser.add_argument("--estimator", default="none", choices=("none", "kf", "ekf", "rls"))
+    parser.add_argument("--estimator", default="none", choices=ESTIMATORS)
     parser.add_argument("--duration", type=float, default=12.0)
     parser.add_argument("--fault-start", type=float, default=3.0)
     parser.add_argument("--fault-duration", type=float, default=2.0)
     parser.add_argument("--recovered-px", type=float, default=3.0, help="final max point error of a recovery")
     parser.add_argument("--out", type=Path, default=Path("results/fault_suite"))
     args = parser.parse_args(argv)
+    stop_on_sigterm()
     names = list(SHORT) if args.short else args.case or list(CASES)
     rows = []
     for index, name in enumerate(names, 1):

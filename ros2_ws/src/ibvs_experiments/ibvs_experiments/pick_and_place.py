@@ -120,7 +120,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
-                                                                   *lookahead))))
+                                                                   *lookahead))), composed=args.composed)
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
@@ -357,7 +357,7 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "gain_setting": "adaptive" if args.gain is None else args.gain,
                     "latency_compensation": args.latency_compensation,
-                    "time_mode": args.time_mode, "success": False}
+                    "time_mode": args.time_mode, "composed": args.composed, "success": False}
     started = time.monotonic()
     firmware = None
     if args.backend == "serial":
@@ -574,6 +574,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--fault-start", type=float, default=3.0, help="image time at which the faults start (s)")
     parser.add_argument("--fault-duration", type=float, default=2.0, help="how long they last (s; < 0: to the end)")
     parser.add_argument("--domain-id", type=int, default=None)
+    parser.add_argument("--composed", action="store_true", help="the pipeline's nodes in one process (ibvs_composed)")
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to OUT/recording.mcap: 'default' or comma-separated topics")
     parser.add_argument("--out", default="results/pick_and_place", help="folder for set-point, logs, report")
@@ -581,14 +582,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _interrupt(_signum, _frame) -> None:
-    """SIGTERM stops the trial as Ctrl-C does: the pipeline's nodes are stopped on the way out."""
     raise KeyboardInterrupt
+
+
+def stop_on_sigterm() -> None:
+    """SIGTERM stops a trial as Ctrl-C does: the pipeline's nodes are stopped on the way out."""
+    signal.signal(signal.SIGTERM, _interrupt)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     args = build_parser().parse_args(argv)
-    signal.signal(signal.SIGTERM, _interrupt)
+    stop_on_sigterm()
     try:
         report = run_trial(args)
     except KeyboardInterrupt:

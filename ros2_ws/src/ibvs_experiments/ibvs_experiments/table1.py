@@ -41,7 +41,7 @@ import yaml
 
 from ibvs_common.paths import package_share
 from ibvs_core.files import write_atomically
-from ibvs_experiments.pick_and_place import build_parser, run_trial
+from ibvs_experiments.pick_and_place import build_parser, run_trial, stop_on_sigterm
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_experiments.trial_metrics import json_ready, tracking_figures
 from scara_description.kinematics import ScaraKinematics
@@ -303,7 +303,7 @@ def table_parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenario", action="append", help="shipped scenario name (repeatable)")
     parser.add_argument("--scenario-file", action="append", type=Path, help="your own scenario YAML (repeatable)")
     parser.add_argument("--seed", action="append", type=int, help="repeatable; default: 0 1 2 3 4")
-    parser.add_argument("--duration", type=float, default=15.0, help="sim seconds of servoing per trial")
+    parser.add_argument("--duration", type=float, default=10.0, help="sim seconds of servoing per trial")
     parser.add_argument("--noise-std", type=float, default=None,
                         help=f"image noise (grey levels); default {SHIPPED_NOISE_STD} on shipped scenarios, a "
                              "scenario file's own")
@@ -332,6 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = table_parser()
     args = parser.parse_args(argv)
+    stop_on_sigterm()
     cases = args.case or list(CASES)
     scenarios = [scenario_path(n) for n in (args.scenario or ())] + list(args.scenario_file or ())
     scenarios = scenarios or [scenario_path(n) for n in DEFAULT_SCENARIOS]

@@ -20,6 +20,7 @@ import itertools
 import time
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import cv2
 import numpy as np
@@ -60,8 +61,8 @@ def spoil(image: np.ndarray, faults: dict, rng: np.random.Generator) -> np.ndarr
 class FaultInjectorNode(Node):
     """Republishes the stereo stream with the configured faults."""
 
-    def __init__(self) -> None:
-        super().__init__("fault_injector")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("fault_injector", **node_options)
         for name, (default, low, high) in FAULTS.items():
             declare(self, name, default, f"fault: {name}", minimum=low, maximum=high)
         declare(self, "blank", False, "fault: the target leaves the view (uniform grey images)")

@@ -12,6 +12,7 @@ import time
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from mcap.writer import CompressionType, Writer
 from rclpy.clock import Clock, ClockType
@@ -31,8 +32,8 @@ COMPRESSIONS = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4, "zstd"
 class RecorderNode(Node):
     """Raw CDR of the chosen topics into one MCAP file."""
 
-    def __init__(self) -> None:
-        super().__init__("ibvs_recorder")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("ibvs_recorder", **node_options)
         self.topics = list(dict.fromkeys(
             self.resolve_topic_name(topic) for topic in
             declare(self, "topics", DEFAULT_TOPICS, "topics to record (relative names resolve in the recorder's "

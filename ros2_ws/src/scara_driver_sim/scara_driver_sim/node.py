@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -61,8 +62,8 @@ def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStam
 class ScaraDriverNode(DriverCommands, Node):
     """The driver node with its PyBullet backend."""
 
-    def __init__(self) -> None:
-        super().__init__("scara_driver")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("scara_driver", **node_options)
         self.kinematics = declare_kinematics(self)
         backend = declare(self, "backend", "pybullet", "robot backend", choices=("pybullet", "serial"),
                           read_only=True)
@@ -387,22 +388,22 @@ class ScaraDriverNode(DriverCommands, Node):
         self.get_logger().info("robot stopped")
 
 
-def requested_backend() -> str:
-    """The ``backend`` parameter this process was started with (command line or parameter file)."""
-    probe = Node("scara_driver", automatically_declare_parameters_from_overrides=True)
+def requested_backend(**node_options: Any) -> str:
+    """The ``backend`` parameter the driver is started with (command line or parameter file)."""
+    probe = Node("scara_driver", automatically_declare_parameters_from_overrides=True, **node_options)
     try:
         return str(probe.get_parameter("backend").value) if probe.has_parameter("backend") else "pybullet"
     finally:
         probe.destroy_node()
 
 
-def make_driver() -> Node:
+def make_driver(**node_options: Any) -> Node:
     """The driver node of the requested backend: PyBullet simulation or the serial bridge to hardware."""
-    if requested_backend() == "serial":
+    if requested_backend(**node_options) == "serial":
         from scara_driver_sim.serial_node import SerialDriverNode
 
-        return SerialDriverNode()
-    return ScaraDriverNode()
+        return SerialDriverNode(**node_options)
+    return ScaraDriverNode(**node_options)
 
 
 def main(args: Sequence[str] | None = None) -> int:

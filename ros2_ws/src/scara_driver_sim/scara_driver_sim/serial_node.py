@@ -10,6 +10,7 @@ unplugged link as ERROR on ``/diagnostics`` and keeps reconnecting.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -29,8 +30,8 @@ from scara_driver_sim.serial_bridge import READY, SerialBridge
 class SerialDriverNode(DriverCommands, Node):
     """The SCARA driver on a serial link to the robot controller's firmware."""
 
-    def __init__(self) -> None:
-        super().__init__("scara_driver")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("scara_driver", **node_options)
         self.kinematics = declare_kinematics(self)
         declare(self, "backend", "serial", "robot backend", choices=("pybullet", "serial"), read_only=True)
         self.bridge = SerialBridge(

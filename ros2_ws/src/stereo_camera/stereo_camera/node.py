@@ -1,8 +1,10 @@
 """rclpy face of stereo_camera: raw pairs in (topics, USB or files), rectified pairs out.
 
-Publishes ``/stereo/{left,right}/image_rect`` (sensor-data QoS) and ``/stereo/{left,right}/camera_info_rect``
-(K = rectified P[:3, :3], D = 0, R = the rectifying rotation, P with ``Tx = -fx b`` on the right), both
-images of a pair with the stamp of the raw pair. Calibration comes from camera_info YAML files plus an
+Publishes, as image_proc does, ``/stereo/{left,right}/image_rect`` (mono8: the greyscale is rectified, a third
+of the colour's cost) and ``/stereo/{left,right}/image_rect_color`` (the input's colour encoding, rectified only
+while someone subscribes), both with sensor-data QoS, and ``/stereo/{left,right}/camera_info_rect``
+(K = rectified P[:3, :3], D = 0, R = the rectifying rotation, P with ``Tx = -fx b`` on the right), all of a
+pair with the stamp of the raw pair. Calibration comes from camera_info YAML files plus an
 extrinsics file, or, with ``source: topics`` and no files, from the incoming camera_info of a parallel
 rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -20,7 +23,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_image_msg
+from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_grey, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
@@ -57,8 +60,8 @@ def camera_info_msg(calibration: CameraCalibration, header: Header) -> CameraInf
 class StereoCameraNode(Node):
     """Rectifies stereo pairs from one of three sources."""
 
-    def __init__(self) -> None:
-        super().__init__("stereo_camera")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("stereo_camera", **node_options)
         self.source = declare(self, "source", "topics", "where raw pairs come from", choices=("topics", "usb", "files"),
                               read_only=True)
         files = [declare(self, name, "", description, read_only=True) for name, description in (
@@ -94,6 +97,8 @@ class StereoCameraNode(Node):
         self.counters = {"pairs": 0, "rejected": 0, "last_error": "", "camera_errors": 0}
         self._rect_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_rect", qos_profile_sensor_data)
                            for side in SIDES}
+        self._colour_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_rect_color",
+                                                         qos_profile_sensor_data) for side in SIDES}
         self._info_pubs = {side: self.create_publisher(CameraInfo, f"stereo/{side}/camera_info_rect",
                                                        qos_profile_sensor_data) for side in SIDES}
         self._diagnostics = DiagnosticsPublisher(self, "rectification")
@@ -146,11 +151,15 @@ class StereoCameraNode(Node):
             self._fail(f"pair dropped: {exc}")
 
     def _publish(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header) -> None:
-        rect = self.rectifier.rectify(left, right)
-        for side, image, calibration in zip(SIDES, rect, self.rectified):
+        grey = self.rectifier.rectify(to_grey(left, encoding), to_grey(right, encoding))
+        colour = encoding != "mono8" and any(p.get_subscription_count() for p in self._colour_pubs.values())
+        colour_rect = self.rectifier.rectify(left, right) if colour else (None, None)
+        for side, image, colour_image, calibration in zip(SIDES, grey, colour_rect, self.rectified):
             side_header = Header(stamp=header.stamp, frame_id=header.frame_id.replace("left", side, 1)
                                  if side == "right" else header.frame_id)
-            self._rect_pubs[side].publish(to_image_msg(image, encoding, side_header))
+            self._rect_pubs[side].publish(to_image_msg(image, "mono8", side_header))
+            if colour_image is not None:
+                self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, side_header))
             self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
         self.counters["pairs"] += 1
         self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(header.stamp))

@@ -2,6 +2,7 @@
 import time
 from pathlib import Path
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
@@ -83,11 +84,16 @@ def test_files_source_replays_two_videos(ros_env, probe, tmp_path):
             writer.write(cv2.imread(str(image)))
         writer.release()
         videos.append(str(path))
-    received = []
-    probe.create_subscription(Image, "/stereo/left/image_rect", received.append, qos_profile_sensor_data)
+    grey, colour = [], []
+    probe.create_subscription(Image, "/stereo/left/image_rect", grey.append, qos_profile_sensor_data)
+    probe.create_subscription(Image, "/stereo/left/image_rect_color", colour.append, qos_profile_sensor_data)
     params = ["-p", "source:=files", "-p", f"files_path:={','.join(videos)}", "-p", "rate:=10.0",
               "-p", f"left_calibration:={tmp_path / 'left.yaml'}", "-p", f"right_calibration:={tmp_path / 'right.yaml'}",
               "-p", f"extrinsics:={tmp_path / 'extrinsics.yaml'}"]
     with node_process("stereo_camera", "stereo_camera_node", ros_env, params) as process:
-        assert wait_until(probe, lambda: len(received) >= 6, 30.0), process.lines
-    assert received[-1].encoding == "bgr8" and received[-1].width == 640
+        assert wait_until(probe, lambda: len(grey) >= 6 and len(colour) >= 3, 30.0), process.lines
+    assert grey[-1].encoding == "mono8" and colour[-1].encoding == "bgr8" and colour[-1].width == 640
+    pairs = [(g, c) for g in grey for c in colour if g.header.stamp == c.header.stamp]
+    assert pairs, "colour and grey images of one pair share its stamp"
+    expected = cv2.cvtColor(np.asarray(from_image_msg(pairs[-1][1])), cv2.COLOR_BGR2GRAY).astype(int)
+    assert np.abs(from_image_msg(pairs[-1][0]).astype(int) - expected).mean() < 1.0, "the grey image is the colour one's"

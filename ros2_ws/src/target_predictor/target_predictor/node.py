@@ -15,6 +15,7 @@ from __future__ import annotations
 import time
 from collections import Counter, deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -48,8 +49,8 @@ ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleratio
 class TargetPredictorNode(Node):
     """KF / EKF / RLS prediction of the target's features, ego-motion removed through forward kinematics."""
 
-    def __init__(self) -> None:
-        super().__init__("target_predictor")
+    def __init__(self, **node_options: Any) -> None:
+        super().__init__("target_predictor", **node_options)
         self.kinematics = ScaraKinematics()
         self.rig = declare_rig(self)
         self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls or ca (changeable at run time)",
