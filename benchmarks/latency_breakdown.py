@@ -8,7 +8,8 @@ seconds, separate and composed, for the image -> command latency without the rea
 observer stamps the arrival of each frame's messages (raw image, rectified image, features, prediction,
 command): the differences give the stages (each including its input's DDS hop), and the nodes' own
 ``<stage>_age_ms`` of /diagnostics add the driver's application. ``busy`` runs the same with another process
-spinning on one of the two cores. Printed: the image -> command latency, median, p99 and max per stage, the
+spinning on one of the two cores; its last run gives the pipeline's nodes ``SCHED_FIFO`` (``--priority``,
+needs CAP_SYS_NICE). Printed: the image -> command latency, median, p99 and max per stage, the
 frames that got no command (dropped), and the tracking RMS.
 
     python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36]
@@ -29,7 +30,8 @@ from ibvs_experiments.trial_metrics import json_ready
 SPIN = "while True: pass"
 
 
-def run(label: str, busy: bool, composed: bool, realtime: bool, args: argparse.Namespace, domain_id: int) -> dict:
+def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, args: argparse.Namespace,
+        domain_id: int) -> dict:
     """One tracking trial; its latency figures."""
     out = args.out / label
     env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log")}
@@ -39,7 +41,8 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, args: argparse.N
     try:
         subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
                         "circular", "--estimator", "ca", "--renderer", "tiny", *mode, "--out", str(out)] +
-                       (["--composed"] if composed else []), env=env, capture_output=True, text=True, timeout=900)
+                       (["--composed"] if composed else []) + ["--realtime-priority", str(priority)], env=env,
+                       capture_output=True, text=True, timeout=900)
     finally:
         if spinner is not None:
             spinner.kill()
@@ -47,7 +50,7 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, args: argparse.N
     report = json.loads((out / "report.json").read_text())
     stages = report.get("stage_latency_ms", {})
     frames = stages.get("frames", {})
-    return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime,
+    return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime, "sched_fifo": priority,
             "image_to_command_ms": report.get("latency_ms", {}),
             "stages": {k: v for k, v in stages.items() if k != "frames"},
             "frames": frames, "dropped_frames": frames.get("raw", 0) - frames.get("command", 0),
@@ -63,12 +66,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/latency_breakdown"))
     parser.add_argument("--json", type=Path, default=Path("results/latency_breakdown.json"))
     parser.add_argument("--domain-id", type=int, default=77)
+    parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the last run's nodes")
     args = parser.parse_args(argv)
-    plan = [("lockstep_640_separate", False, False, False), ("lockstep_640_composed", False, True, False),
-            ("realtime_320_idle_separate", False, False, True), ("realtime_320_idle_composed", False, True, True),
-            ("realtime_320_busy_separate", True, False, True), ("realtime_320_busy_composed", True, True, True)]
-    results = [run(label, busy, composed, realtime, args, args.domain_id + k)
-               for k, (label, busy, composed, realtime) in enumerate(plan)]
+    plan = [("lockstep_640_separate", False, False, False, 0), ("lockstep_640_composed", False, True, False, 0),
+            ("realtime_320_idle_separate", False, False, True, 0), ("realtime_320_idle_composed", False, True, True, 0),
+            ("realtime_320_busy_separate", True, False, True, 0), ("realtime_320_busy_composed", True, True, True, 0),
+            ("realtime_320_busy_separate_sched_fifo", True, False, True, args.priority)]
+    results = [run(label, busy, composed, realtime, priority, args, args.domain_id + k)
+               for k, (label, busy, composed, realtime, priority) in enumerate(plan)]
     for result in results:
         latency = result["image_to_command_ms"]
         print(f"\n{result['label']}: image -> command median {latency.get('median', float('nan')):.1f} ms, p99 "

@@ -8,6 +8,9 @@ services:
     image: stereo-ibvs
     network_mode: host          # DDS on the host's loopback (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     ipc: host                   # Fast DDS shared memory with other ROS processes on the host
+    cap_add: [SYS_NICE]         # lets ibvs_launch --realtime-priority P run the nodes under SCHED_FIFO
+    ulimits:
+      rtprio: 99
     environment:
       ROS_DOMAIN_ID: "${ROS_DOMAIN_ID:-0}"
       ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST

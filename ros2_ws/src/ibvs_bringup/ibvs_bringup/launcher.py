@@ -8,6 +8,9 @@ Ctrl-C / SIGTERM / ``--duration`` stops them in rank order (the controller first
 zero command, then the driver, which stops the robot). Exit code 1 when a node dies or fails to start (a
 node that exits during start-up ends the launch at once), 2 on a bad profile.
 
+A node's ``cpus`` and ``realtime_priority`` (or ``--cpus`` / ``--realtime-priority`` for every node) pin it
+to cores and run it under ``SCHED_FIFO`` (:mod:`ibvs_common.scheduling`).
+
 A profile with ``composed: true`` (or ``--composed``) runs every node that its package registers as a
 component in one ``ibvs_composed`` process under one executor (:mod:`ibvs_bringup.composed`), with the same
 names, topics and parameters; other nodes (tools) keep their own processes.
@@ -37,6 +40,7 @@ import yaml
 from ibvs_common.paths import package_share
 from ibvs_common.processes import ManagedProcess, find_executable
 from ibvs_common.ros_env import ros_environment
+from ibvs_common.scheduling import Scheduling
 from ibvs_core.errors import IbvsInputError
 
 
@@ -54,6 +58,7 @@ class NodeSpec:
     parameters: tuple[str, ...] = ()
     stop_rank: int = 2
     arguments: tuple[str, ...] = ()
+    scheduling: Scheduling = Scheduling()
 
     def command(self, use_sim_time: bool, namespace: str = "") -> list[str]:
         """Command line: the executable and its :meth:`ros_arguments`."""
@@ -91,6 +96,12 @@ def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Prof
                                nodes=profile.nodes + (recorder,))
 
 
+def with_scheduling(profile: Profile, scheduling: Scheduling) -> Profile:
+    """The profile with every node on ``scheduling``'s cores and priority."""
+    return dataclasses.replace(profile, nodes=tuple(dataclasses.replace(n, scheduling=scheduling)
+                                                    for n in profile.nodes))
+
+
 def record_topics(value: str) -> list[str]:
     """``--record`` value: comma-separated topic names, where ``default`` stands for the recorder's set."""
     from ibvs_tools.recorder import DEFAULT_TOPICS
@@ -121,7 +132,9 @@ def load_profile(name_or_path: str) -> Profile:
         data = yaml.safe_load(path.read_text())
         nodes = tuple(NodeSpec(name=n["name"], package=n["package"], executable=n["executable"],
                                parameters=tuple(n.get("parameters", ())), stop_rank=int(n.get("stop_rank", 2)),
-                               arguments=tuple(str(a) for a in n.get("arguments", ())))
+                               arguments=tuple(str(a) for a in n.get("arguments", ())),
+                               scheduling=Scheduling(tuple(int(c) for c in n.get("cpus", ())),
+                                                     int(n.get("realtime_priority", 0))))
                       for n in data["nodes"])
         return Profile(name=path.stem, description=str(data.get("description", "")),
                        use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes,
@@ -172,7 +185,8 @@ class Pipeline:
     def __enter__(self) -> Pipeline:
         try:
             for spec, command in self.commands():
-                self.processes.append((spec, ManagedProcess(spec.name, command, self.env, output=self.output)))
+                self.processes.append((spec, ManagedProcess(spec.name, command, self.env, output=self.output,
+                                                            scheduling=spec.scheduling)))
         except BaseException:
             self.stop()
             raise
@@ -189,7 +203,11 @@ class Pipeline:
         commands = [(spec, spec.command(sim_time, namespace)) for spec in self.profile.nodes if spec not in members]
         if members:
             nodes = [[spec.executable, spec.ros_arguments(sim_time, namespace)] for spec in members]
-            composed = NodeSpec("composed", "ibvs_bringup", "ibvs_composed", stop_rank=members[0].stop_rank)
+            scheduling = Scheduling()
+            for spec in members:
+                scheduling = scheduling.merged(spec.scheduling)
+            composed = NodeSpec("composed", "ibvs_bringup", "ibvs_composed", stop_rank=members[0].stop_rank,
+                                scheduling=scheduling)
             commands.insert(0, (composed, [find_executable("ibvs_bringup", "ibvs_composed"), json.dumps(nodes)]))
         return commands
 
@@ -251,6 +269,22 @@ def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict
     return exit_code
 
 
+def add_scheduling_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--realtime-priority`` and ``--cpus`` (every node; see :mod:`ibvs_common.scheduling`)."""
+    parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
+                        help="run every node under SCHED_FIFO at priority P (1-99; needs CAP_SYS_NICE)")
+    parser.add_argument("--cpus", default="", metavar="LIST", help="pin every node to these cores, e.g. 1 or 0,1")
+
+
+def scheduling_of(args: argparse.Namespace) -> Scheduling:
+    """The scheduling of :func:`add_scheduling_arguments`' options."""
+    try:
+        cpus = tuple(int(c) for c in args.cpus.split(",") if c.strip())
+    except ValueError as exc:
+        raise ProfileError(f"--cpus must list core numbers, got {args.cpus!r}") from exc
+    return Scheduling(cpus, args.realtime_priority)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point."""
     parser = argparse.ArgumentParser(prog="ibvs_launch", description=__doc__.splitlines()[0])
@@ -262,6 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--namespace", default="", help="run every node under this namespace (e.g. cell1)")
     parser.add_argument("--composed", action="store_true",
                         help="the pipeline's nodes in one process under one executor (as the profile's composed: true)")
+    add_scheduling_arguments(parser)
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to MCAP: 'default' or comma-separated topics")
     parser.add_argument("--record-file", type=Path, default=None, help="MCAP file (default recording_<time>.mcap)")
@@ -270,6 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         profile = load_profile(args.profile)
         if args.composed:
             profile = dataclasses.replace(profile, composed=True)
+        if args.realtime_priority or args.cpus:
+            profile = with_scheduling(profile, scheduling_of(args))
         if args.record:
             profile = with_recorder(profile, record_topics(args.record),
                                     args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))

@@ -95,3 +95,19 @@ def test_two_namespaced_cells_share_a_domain_without_crosstalk(ros_env, probe, t
         for cell in cells:
             cell.stop()
     assert all(cell.poll() == 0 for cell in cells), [c.lines[-20:] for c in cells]
+
+
+def test_profile_nodes_carry_their_cores_and_priority_into_the_composed_process(tmp_path):
+    from ibvs_common.scheduling import Scheduling
+
+    profile_file = tmp_path / "pinned.yaml"
+    profile_file.write_text(
+        "description: pinned\nuse_sim_time: true\ncomposed: true\nnodes:\n"
+        "  - {name: ibvs_controller, package: ibvs_controller, executable: ibvs_controller_node, stop_rank: 0,\n"
+        "     cpus: [1], realtime_priority: 20}\n"
+        "  - {name: feature_tracker, package: feature_tracker, executable: feature_tracker_node, cpus: [0],\n"
+        "     realtime_priority: 10}\n")
+    profile = load_profile(str(profile_file))
+    assert profile.composed and profile.nodes[0].scheduling == Scheduling((1,), 20)
+    (composed, _), = Pipeline(profile, {}).commands()
+    assert composed.scheduling == Scheduling((0, 1), 20)

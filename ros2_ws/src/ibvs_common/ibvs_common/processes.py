@@ -11,6 +11,8 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TextIO
 
+from ibvs_common.scheduling import Scheduling, SchedulingError
+
 
 def find_executable(package: str, executable: str) -> str:
     """Path of a node executable: ``<prefix>/lib/<package>/<executable>`` of a colcon install on
@@ -30,10 +32,13 @@ def find_executable(package: str, executable: str) -> str:
 
 
 class ManagedProcess:
-    """One child process in its own process group, its output streamed line by line with a prefix."""
+    """One child process in its own process group, its output streamed line by line with a prefix, on the
+    cores and with the priority of ``scheduling`` (raises :class:`SchedulingError`, the child stopped, when
+    they cannot be set)."""
 
     def __init__(self, name: str, command: Sequence[str], env: Mapping[str, str],
-                 output: TextIO | None = None, on_line: Callable[[str], None] | None = None) -> None:
+                 output: TextIO | None = None, on_line: Callable[[str], None] | None = None,
+                 scheduling: Scheduling | None = None) -> None:
         self.name = name
         self.command = list(command)
         self.lines: list[str] = []
@@ -42,6 +47,13 @@ class ManagedProcess:
         self._process = subprocess.Popen(self.command, env=dict(env), stdout=subprocess.PIPE,
                                          stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, text=True,
                                          bufsize=1, start_new_session=True)
+        if scheduling is not None and not scheduling.is_default:
+            try:
+                scheduling.apply(self._process.pid)
+            except SchedulingError:
+                self._process.kill()
+                self._process.wait()
+                raise
         self._reader = threading.Thread(target=self._pump, name=f"log-{name}", daemon=True)
         self._reader.start()
 

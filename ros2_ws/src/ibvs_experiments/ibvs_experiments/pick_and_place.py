@@ -30,9 +30,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ibvs_bringup.launcher import NodeSpec, Pipeline, Profile, record_topics, with_recorder
+from ibvs_bringup.launcher import (
+    NodeSpec,
+    Pipeline,
+    Profile,
+    add_scheduling_arguments,
+    record_topics,
+    scheduling_of,
+    with_recorder,
+    with_scheduling,
+)
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
+from ibvs_common.scheduling import SchedulingError
 from ibvs_common.stamps import stamp_key, stamp_to_seconds
 from ibvs_controller.setpoint import save_setpoint
 from ibvs_core.files import write_atomically
@@ -347,7 +357,7 @@ def run_trial(args: argparse.Namespace) -> dict:
         **task_parameters}}}))
     env = ros_environment(domain_id=args.domain_id, log_dir=out / "ros_log")
     os.environ.update(env)
-    profile = build_profile(args, scenario, controller_params)
+    profile = with_scheduling(build_profile(args, scenario, controller_params), scheduling_of(args))
     if args.record:
         profile = with_recorder(profile, record_topics(args.record), out / "recording.mcap")
     log = open(out / "nodes.log", "w")
@@ -357,7 +367,8 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "gain_setting": "adaptive" if args.gain is None else args.gain,
                     "latency_compensation": args.latency_compensation,
-                    "time_mode": args.time_mode, "composed": args.composed, "success": False}
+                    "time_mode": args.time_mode, "composed": args.composed,
+                    "realtime_priority": args.realtime_priority, "cpus": args.cpus, "success": False}
     started = time.monotonic()
     firmware = None
     if args.backend == "serial":
@@ -575,6 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--fault-duration", type=float, default=2.0, help="how long they last (s; < 0: to the end)")
     parser.add_argument("--domain-id", type=int, default=None)
     parser.add_argument("--composed", action="store_true", help="the pipeline's nodes in one process (ibvs_composed)")
+    add_scheduling_arguments(parser)
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to OUT/recording.mcap: 'default' or comma-separated topics")
     parser.add_argument("--out", default="results/pick_and_place", help="folder for set-point, logs, report")
@@ -599,6 +611,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ibvs_pick_place: interrupted; every node was stopped (controller first, then the driver)")
         return 130
+    except SchedulingError as exc:
+        print(f"ibvs_pick_place: {exc}", file=sys.stderr)
+        return 2
     write_atomically(Path(args.out) / "report.json", json.dumps(json_ready(report), indent=1))
     convergence = report.get("convergence_time_s")
     latency = report.get("latency_ms", {})
