@@ -1,9 +1,11 @@
 """How the per-frame cost grows: vision and control at 320x240, 640x480 and 1280x720, and the control-law step
 and the estimator update for 4, 8 and 16 points (synthetic features). One core; prints a table, writes JSON.
 
-Vision per frame: rectify the rendered rgb pair (maps computed once), grey conversion, ArUco detection in
-both images, epipolar matching and triangulation. Control per frame: one stereo servo step (interaction
-matrix, total Jacobian, limited law) on the frame's four detected corners, toward a set-point 10 px away.
+Vision per frame, as the nodes do it: grey conversion of the rendered rgb pair, rectification of the grey
+pair (maps computed once), ArUco detection in both images (each in the window of its last features, as the
+tracker does while it follows the part), epipolar matching and triangulation. Control per frame: one stereo
+servo step (interaction matrix, total Jacobian, limited law) on the frame's four detected corners, toward a
+set-point 10 px away.
 Points: the stereo servo step and one EKF update + predict per point for N points on a circle under the camera.
 
     python benchmarks/scaling.py --json results/scaling.json [--repeats 30]
@@ -21,6 +23,7 @@ import cv2
 import numpy as np
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
+from feature_tracker.region import RegionOfInterestDetector
 from feature_tracker.targets import make_target
 from ibvs_controller.kinematic_loop import ideal_features
 from ibvs_controller.servo import ServoSettings, servo_step
@@ -83,13 +86,13 @@ def vision_and_control(width: int, height: int, repeats: int) -> dict:
     calibration = CameraCalibration("c", width, height, k, "plumb_bob", np.zeros(5), np.eye(3),
                                     np.hstack([k, np.zeros((3, 1))]))
     rectifier = StereoRectifier(calibration, calibration, StereoExtrinsics(np.eye(3), np.array([-baseline, 0, 0])))
-    target = make_target("aruco")
+    detectors = [RegionOfInterestDetector(make_target("aruco")) for _ in range(2)]
     settings = MatchingSettings()
 
     def frame():
-        rect = rectifier.rectify(left, right)
-        grey = [cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) for image in rect]
-        return match_and_triangulate(target.detect(grey[0]), target.detect(grey[1]), camera, baseline, settings)[0]
+        grey = rectifier.rectify(*(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) for image in (left, right)))
+        return match_and_triangulate(detectors[0].detect(grey[0]), detectors[1].detect(grey[1]), camera, baseline,
+                                     settings)[0]
 
     features = frame()
     setpoint = SetPoint(features.left + 10.0, features.right + 10.0, features.points, "aruco")
