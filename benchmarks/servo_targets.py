@@ -40,7 +40,13 @@ from ibvs_common.ros_env import ros_environment
 from ibvs_controller.setpoint import load_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.table1 import scenario_path, trial_scenario
-from ibvs_experiments.trial_metrics import json_ready, overshoot_fraction, settling_time, tracking_figures
+from ibvs_experiments.trial_metrics import (
+    json_ready,
+    overshoot_fraction,
+    series_errors,
+    settling_time,
+    tracking_figures,
+)
 from scara_driver_sim.scenario import PathSpec
 
 GROUPS = ("static", "tracking", "verged", "pick")
@@ -145,28 +151,27 @@ def run(trial: Trial, index: int, out: Path, domains: range, renderer: str) -> T
 def figures(trial: Trial, report: dict, folder: Path) -> dict:
     """The figures of the trial's group from its report."""
     series = report.get("series", {})
-    times = np.array(series.get("t", []), float)
     if trial.group == "pick":
         return {"success": bool(report.get("success")), "grasp_s": report.get("grasp_time_s"),
                 "misalignment_mm": report.get("grasp_misalignment_mm"),
                 "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
                 "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
-    max_errors = np.array(series.get("max_point_error_px", []), float)
+    setpoint = load_setpoint(folder / "setpoint.yaml")
+    times, max_errors, mean_errors = series_errors(series, setpoint.left, setpoint.right, report.get("mode", "stereo"))
     if trial.group == "static":
-        settled = settling_time(times, series.get("mean_point_error_px", []), 1.0) if times.size else None
+        settled = settling_time(times, mean_errors, 1.0) if times.size else None
         settled_max = settling_time(times, max_errors, 1.0) if times.size else None
         overshoot = None
         pixels = series.get("feature_pixels")
-        if pixels and (folder / "setpoint.yaml").is_file():
-            setpoint = load_setpoint(folder / "setpoint.yaml")
+        if pixels:
             goal = np.hstack([setpoint.left, setpoint.right])
-            errors = np.array([(np.array(p) - goal).ravel() for p in pixels])
+            errors = np.array([(np.array(p, float) - goal).ravel() for p in pixels])
             errors = errors[np.isfinite(errors).all(axis=1)]
             overshoot = 100.0 * overshoot_fraction(errors) if len(errors) else None
         return {"success": settled is not None and report.get("joint_limit_violations") == 0, "settling_s": settled,
                 "settling_max_s": settled_max, "overshoot_pct": overshoot,
                 "joint_limit_violations": report.get("joint_limit_violations")}
-    tracking = tracking_figures(times, max_errors, series.get("mean_point_error_px", []), 1.5) if times.size else None
+    tracking = tracking_figures(times, max_errors, mean_errors, 1.5) if times.size else None
     rms = None if tracking is None else tracking.tracking_rms_px
     return {"success": rms is not None and report.get("joint_limit_violations") == 0, "tracking_rms_px": rms,
             "convergence_s": None if tracking is None else tracking.convergence_time_s,

@@ -44,10 +44,10 @@ from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
 from ibvs_common.scheduling import SchedulingError
 from ibvs_common.stamps import stamp_key, stamp_to_seconds
-from ibvs_controller.setpoint import save_setpoint
+from ibvs_controller.setpoint import load_setpoint, save_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
-from ibvs_experiments.trial_metrics import json_ready, proportional_lag_px, tracking_figures
+from ibvs_experiments.trial_metrics import json_ready, measured_figures, measured_point_errors, proportional_lag_px
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
@@ -96,8 +96,6 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                   "-p", f"integral_gain:={args.integral_gain}"]
     if args.gain is not None:
         controller += ["-p", "adaptive_gain:=false", "-p", f"gain:={args.gain}"]
-    for parameter in args.controller_param or ():
-        controller += ["-p", parameter]
     spec = load_scenario(scenario)
     target = spec.part
     rig = ("-p", f"rig_baseline:={spec.camera.baseline}", "-p", f"rig_verge_angle:={spec.camera.verge_angle}")
@@ -117,6 +115,9 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     elif reproducible(args):
         controller += ["-p", f"actuation_horizon_s:={spec.latency}"]
         lookahead = ("-p", f"lookahead_s:={spec.latency}")
+    for parameter in args.controller_param or ():
+        controller += ["-p", parameter]
+    predictor = tuple(item for parameter in args.predictor_param or () for item in ("-p", parameter))
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
                    use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
@@ -130,7 +131,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
-                                                                   *lookahead))), composed=args.composed)
+                                                                   *lookahead, *predictor))), composed=args.composed)
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
@@ -491,7 +492,10 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         else float("inf")
     selected = [k for k, step in enumerate(monitor.steps) if enabled_at <= step[0] < window_end]
     steps = np.array([monitor.steps[k] for k in selected]).reshape(-1, 4)
-    figures = tracking_figures(steps[:, 0] - enabled_at, steps[:, 1], steps[:, 2], args.converge_px)
+    setpoint = load_setpoint(Path(args.out) / "setpoint.yaml")
+    pixels = measured_pixels(monitor, selected, setpoint.count)
+    measured_max, measured_mean = measured_point_errors(pixels, setpoint.left, setpoint.right, args.mode)
+    figures = measured_figures(steps[:, 0] - enabled_at, measured_max, measured_mean, args.converge_px)
     depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
     gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
     report |= figures.as_dict() | {
@@ -504,9 +508,11 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
         "joint_limit_violations": monitor.joint_limit_violations(),
         "predictor_status": monitor.predictor_status,
         "limited_steps": dict(Counter(limit for limit in monitor.limited if not limit.startswith("none"))),
-        "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": steps[:, 1].round(3).tolist(),
-                   "mean_point_error_px": steps[:, 2].round(3).tolist(),
-                   **_step_series(monitor, selected)}}
+        "series": {"t": (steps[:, 0] - enabled_at).round(4).tolist(), "max_point_error_px": measured_max.round(3).tolist(),
+                   "mean_point_error_px": measured_mean.round(3).tolist(),
+                   "servoed_max_point_error_px": steps[:, 1].round(3).tolist(),
+                   "servoed_mean_point_error_px": steps[:, 2].round(3).tolist(),
+                   **_step_series(monitor, selected, pixels)}}
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
     report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
@@ -514,7 +520,14 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 
 
-def _step_series(monitor: Monitor, selected: list[int]) -> dict:
+def measured_pixels(monitor: Monitor, selected: list[int], count: int) -> np.ndarray:
+    """The tracker's feature pixels (u_l, v_l, u_r, v_r per feature) of the frames of the ``selected`` servo
+    steps; NaN where a frame's features did not reach the runner."""
+    pixels = [monitor.pixels_at(monitor.steps[k][0]) for k in selected]
+    return np.array([np.full((count, 4), np.nan) if p is None else p for p in pixels]).reshape(-1, count, 4)
+
+
+def _step_series(monitor: Monitor, selected: list[int], pixels: np.ndarray) -> dict:
     """Joint positions and velocities, measured feature pixels (u_l, v_l, u_r, v_r per feature) and the camera
     twist (left rectified camera, from forward kinematics) at the ``selected`` servo steps."""
     if not selected:
@@ -528,12 +541,8 @@ def _step_series(monitor: Monitor, selected: list[int]) -> dict:
     mount = StereoRig().flange_to_left
     twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
                        if np.isfinite(q).all() else np.full(6, np.nan) for q, qdot in zip(joints, velocities)])
-    step_pixels = [monitor.pixels_at(monitor.steps[k][0]) for k in selected]
-    count = next((len(p) for p in step_pixels if p is not None), 4)
-    pixels = [np.full((count, 4), np.nan) if p is None else p for p in step_pixels]
     return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),
-            "camera_twist": twists.round(5).tolist(),
-            "feature_pixels": [np.asarray(p).round(2).tolist() for p in pixels]}
+            "camera_twist": twists.round(5).tolist(), "feature_pixels": pixels.round(2).tolist()}
 
 
 def print_track(report: dict) -> None:
@@ -558,7 +567,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="do not servo on the prediction (the estimator still runs)")
     parser.add_argument("--integral-gain", type=float, default=0.0, help="mu of Eq. 31 (1/s^2)")
     parser.add_argument("--controller-param", action="append", metavar="NAME:=VALUE",
-                        help="an ibvs_controller parameter for this trial (repeatable), e.g. grasp_descent_gain:=20")
+                        help="an ibvs_controller parameter for this trial (repeatable, given last: it wins), e.g. "
+                             "grasp_descent_gain:=20")
+    parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
+                        help="a target_predictor parameter for this trial (repeatable, given last), e.g. lookahead_s:=0")
     parser.add_argument("--no-latency-compensation", dest="latency_compensation", action="store_false",
                         help="the law on the image's error, the part predicted to the image time (horizon 0)")
     parser.add_argument("--gain", type=float, default=None,

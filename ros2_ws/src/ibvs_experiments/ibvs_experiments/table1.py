@@ -40,10 +40,11 @@ import numpy as np
 import yaml
 
 from ibvs_common.paths import package_share
+from ibvs_controller.setpoint import load_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.pick_and_place import build_parser, run_trial, stop_on_sigterm
 from ibvs_experiments.sim_setpoint import scenario_setpoint
-from ibvs_experiments.trial_metrics import json_ready, tracking_figures
+from ibvs_experiments.trial_metrics import json_ready, series_errors, tracking_figures
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import load_scenario
 
@@ -125,8 +126,9 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
     seeded = yaml.safe_load((out / f"{scenario}.yaml").read_text()) or {}
     verge_angle = float(seeded.get("camera", {}).get("verge_angle", 0.0))
     series = report.get("series", {})
-    figures = tracking_figures(series.get("t", []), series.get("max_point_error_px", []),
-                               series.get("mean_point_error_px", []), converge_px).as_dict()
+    setpoint = load_setpoint(out / "setpoint.yaml") if (out / "setpoint.yaml").is_file() else None
+    goal = (None, None) if setpoint is None else (setpoint.left, setpoint.right)
+    figures = tracking_figures(*series_errors(series, *goal, report.get("mode", "stereo")), converge_px).as_dict()
     twist = np.array(series.get("camera_twist") or [[np.nan] * 6], dtype=float)
     finite = np.flatnonzero(np.isfinite(twist).all(axis=1))
     twist = twist[finite[:1]] if finite.size else twist[:1]

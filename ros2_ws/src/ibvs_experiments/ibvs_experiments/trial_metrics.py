@@ -1,7 +1,10 @@
 """Figures of a servo trial from its time series (sim time), defined once for the runner and the benchmark.
 
-- Point error: a feature's pixel distance to its set-point in one image; per frame the *max* and the
-  *mean* over the features (both images in stereo, the left in mono).
+- Point error: a *measured* feature's pixel distance to its set-point in one image (the tracker's features,
+  not the ones the servo acts on: with prediction those are predicted to the actuation time, and the servo
+  drives *them* to the set-point, so their error is not the error the camera shows); per frame the *max* and
+  the *mean* over the features (both images in stereo, the left in mono). Frames in which a feature was not
+  measured are left out.
 - Convergence time: the first time ``t_c`` from which the max point error stays at or below the band
   ``B = max(converge_px, 1.2 * p95 of the max point error over the final third of the trial)`` for
   ``hold_s`` (0.5 s). For a static part ``B = converge_px`` (the controller's own criterion); for a moving part it is the
@@ -40,6 +43,41 @@ class TrackingFigures:
     def as_dict(self) -> dict:
         """JSON-ready figures."""
         return dict(self.__dict__)
+
+
+def measured_point_errors(pixels: np.ndarray, setpoint_left: np.ndarray, setpoint_right: np.ndarray,
+                          mode: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame, the max and the mean point error (px) of the measured features, ``pixels`` frames x features
+    x 4 (u_l, v_l, u_r, v_r), against the set-point; NaN in a frame where a feature was not measured."""
+    pixels = np.asarray(pixels, float).reshape(len(pixels), len(setpoint_left), 4)
+    errors = np.linalg.norm(pixels[:, :, 0:2] - np.asarray(setpoint_left, float), axis=2)
+    if mode != "mono":
+        errors = np.hstack([errors, np.linalg.norm(pixels[:, :, 2:4] - np.asarray(setpoint_right, float), axis=2)])
+    return errors.max(axis=1), errors.mean(axis=1)
+
+
+def series_errors(series: dict, setpoint_left: np.ndarray | None, setpoint_right: np.ndarray | None,
+                  mode: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(t, max, mean)`` point errors of a trial report's series, recomputed from its measured feature pixels
+    (so that a report written before the metric used them is judged the same way; without pixels or a
+    set-point, the series' own errors), with only complete frames kept."""
+    times = np.asarray(series.get("t", []), float)
+    pixels = series.get("feature_pixels")
+    if pixels is None or len(pixels) != len(times) or setpoint_left is None:
+        max_errors, mean_errors = (np.asarray(series.get(k, []), float) for k in ("max_point_error_px",
+                                                                                    "mean_point_error_px"))
+    else:
+        max_errors, mean_errors = measured_point_errors(pixels, setpoint_left, setpoint_right, mode)
+    complete = np.isfinite(max_errors) & np.isfinite(mean_errors)
+    return times[complete], max_errors[complete], mean_errors[complete]
+
+
+def measured_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,
+                     converge_px: float) -> TrackingFigures:
+    """:func:`tracking_figures` over the frames in which every feature was measured."""
+    times, max_errors, mean_errors = (np.asarray(a, float) for a in (times, max_errors, mean_errors))
+    complete = np.isfinite(max_errors) & np.isfinite(mean_errors)
+    return tracking_figures(times[complete], max_errors[complete], mean_errors[complete], converge_px)
 
 
 def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,

@@ -6,8 +6,10 @@ import pytest
 
 from ibvs_experiments.trial_metrics import (
     json_ready,
+    measured_point_errors,
     overshoot_fraction,
     proportional_lag_px,
+    series_errors,
     settling_time,
     tracking_figures,
 )
@@ -78,3 +80,21 @@ def test_record_topics_expand_default_and_the_recorder_is_stopped_last():
     recorder = profile.nodes[-1]
     assert recorder.executable == "ibvs_record" and recorder.stop_rank == 3
     assert "topics:=['/a', '/b']" in recorder.arguments
+
+
+def test_point_errors_are_the_measured_features_and_frames_missing_one_are_left_out():
+    goal_left, goal_right = np.array([[10.0, 10.0], [20.0, 10.0]]), np.array([[5.0, 10.0], [15.0, 10.0]])
+    frame = np.array([[13.0, 14.0, 5.0, 10.0], [20.0, 10.0, 15.0, 11.0]])
+    missing = frame.copy()
+    missing[1, 2:] = np.nan
+    max_error, mean_error = measured_point_errors([frame, missing], goal_left, goal_right, "stereo")
+    assert max_error[0] == pytest.approx(5.0) and mean_error[0] == pytest.approx(6.0 / 4.0)
+    assert np.isnan(max_error[1]) and np.isnan(mean_error[1])
+    mono_max, _ = measured_point_errors([missing], goal_left, goal_right, "mono")
+    assert mono_max[0] == pytest.approx(5.0), "mono judges the left image only"
+    series = {"t": [0.0, 0.1], "feature_pixels": [frame.tolist(), missing.tolist()],
+              "max_point_error_px": [0.0, 0.0], "mean_point_error_px": [0.0, 0.0]}
+    times, max_errors, _ = series_errors(series, goal_left, goal_right, "stereo")
+    assert times.tolist() == [0.0] and max_errors.tolist() == [5.0], "the servo's own (predicted) errors are not used"
+    old = {"t": [0.0], "max_point_error_px": [2.0], "mean_point_error_px": [1.0]}
+    assert series_errors(old, goal_left, goal_right, "stereo")[1].tolist() == [2.0]

@@ -14,6 +14,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -245,19 +246,18 @@ class ScaraDriverNode(DriverCommands, Node):
         frame_period = 1.0 / self.scenario.camera.fps
         next_frame = self.world.time
         next_joint_state = self.world.time
-        pending_frame: float | None = None
+        pending_frames: deque[float] = deque()
         wall_start, sim_start = time.monotonic(), self.world.time
         while self._running.is_set():
             self._serve_requests()
             now = self.world.time
+            self._apply_due_answers(pending_frames, now)
             if now >= next_frame - FRAME_EPSILON:
                 self._publish_frame(now)
-                pending_frame = now if self.time_mode == "lockstep" else None
+                if self.time_mode == "lockstep":
+                    pending_frames.append(now)
                 next_frame += frame_period
-            if pending_frame is not None and now >= pending_frame + self.scenario.latency - FRAME_EPSILON:
-                self._apply_answer(pending_frame)
-                pending_frame = None
-                self._hold_at_start()
+            self._apply_due_answers(pending_frames, now)
             if self.twin and self._twin_q is not None:
                 self.world.follow(self._twin_q)
             elif self.twin:
@@ -274,6 +274,14 @@ class ScaraDriverNode(DriverCommands, Node):
             self._rtf = elapsed_sim / elapsed_wall if elapsed_wall > 0 else 0.0
             if self.time_mode == "realtime" and elapsed_sim > elapsed_wall:
                 time.sleep(elapsed_sim - elapsed_wall)
+
+    def _apply_due_answers(self, pending_frames: deque[float], now: float) -> None:
+        """Lockstep: the answers to the frames taken ``latency`` ago or earlier, oldest first. Called before a
+        frame is taken (an answer due at that instant, latency = one frame period, acts before the camera sees
+        the next frame, as in realtime) and after (latency 0: the answer to the frame just taken)."""
+        while pending_frames and now >= pending_frames[0] + self.scenario.latency - FRAME_EPSILON:
+            self._apply_answer(pending_frames.popleft())
+            self._hold_at_start()
 
     def _hold_at_start(self) -> None:
         """With ``hold_until_started``: hold after the first frame, resending it and the joint state, until

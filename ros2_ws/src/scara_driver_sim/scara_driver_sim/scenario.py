@@ -150,7 +150,8 @@ def validate(scenario: Scenario, where: str = "scenario") -> Scenario:
         (0.0 <= scenario.camera.verge_angle < math.pi / 2, "camera.verge_angle must be in [0, pi/2)"),
         (scenario.camera.fps > 0.0, "camera.fps must be > 0"),
         (scenario.camera.noise_std >= 0.0, "camera.noise_std must be >= 0"),
-        (scenario.latency >= 0.0, "latency must be >= 0"),
+        (0.0 <= scenario.latency <= 1.0 / scenario.camera.fps + 1e-9,
+         "latency must be in [0, one frame period] (lockstep answers each frame before the next is taken)"),
     ]
     for ok, message in checks:
         if not ok:
