@@ -91,7 +91,7 @@ def test_rate_and_bandwidth_of_the_images(ros_env, pipeline):
     rate = float(re.search(r"average rate ([0-9.]+) Hz", out).group(1))
     assert code == 0 and 3.0 < rate < 40.0, out
     code, out = tool(ros_env, "ibvs_inspect", "bw", "/stereo/left/image_rect", "--window", "4")
-    assert code == 0 and "mean size 921.7 kB" in out, out
+    assert code == 0 and re.search(r"mean size 307\.\d kB", out), out  # mono8 640x480: 307200 bytes + header
 
 
 def test_parameters_are_set_shown_and_refused_out_of_their_choices(ros_env, pipeline):
@@ -122,7 +122,7 @@ def test_the_recording_lists_every_topic_with_its_schema(ros_env, recording):
 
 def test_bag_echo_summarises_images_and_shows_byte_fields_as_numbers(ros_env, recording):
     code, out = tool(ros_env, "ibvs_bag", "echo", str(recording), "/stereo/left/image_rect")
-    assert code == 0 and "640x480 rgb8  921600 bytes" in out, out
+    assert code == 0 and "640x480 mono8  307200 bytes" in out, out
     code, out = tool(ros_env, "ibvs_bag", "echo", str(recording), "/diagnostics")
     assert code == 0 and "bytes>" not in out, out
     status = yaml.safe_load(out.split("\n", 1)[1].split("\n---")[0])["status"][0]
