@@ -47,7 +47,13 @@ from ibvs_common.stamps import stamp_key, stamp_to_seconds
 from ibvs_controller.setpoint import load_setpoint, save_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
-from ibvs_experiments.trial_metrics import json_ready, measured_figures, measured_point_errors, proportional_lag_px
+from ibvs_experiments.trial_metrics import (
+    complete_frames,
+    json_ready,
+    measured_point_errors,
+    proportional_lag_px,
+    tracking_figures,
+)
 from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
@@ -495,7 +501,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     setpoint = load_setpoint(Path(args.out) / "setpoint.yaml")
     pixels = measured_pixels(monitor, selected, setpoint.count)
     measured_max, measured_mean = measured_point_errors(pixels, setpoint.left, setpoint.right, args.mode)
-    figures = measured_figures(steps[:, 0] - enabled_at, measured_max, measured_mean, args.converge_px)
+    figures = tracking_figures(*complete_frames(steps[:, 0] - enabled_at, measured_max, measured_mean), args.converge_px)
     depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
     gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
     report |= figures.as_dict() | {

@@ -68,16 +68,15 @@ def series_errors(series: dict, setpoint_left: np.ndarray | None, setpoint_right
                                                                                     "mean_point_error_px"))
     else:
         max_errors, mean_errors = measured_point_errors(pixels, setpoint_left, setpoint_right, mode)
-    complete = np.isfinite(max_errors) & np.isfinite(mean_errors)
-    return times[complete], max_errors[complete], mean_errors[complete]
+    return complete_frames(times, max_errors, mean_errors)
 
 
-def measured_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,
-                     converge_px: float) -> TrackingFigures:
-    """:func:`tracking_figures` over the frames in which every feature was measured."""
+def complete_frames(times: np.ndarray, max_errors: np.ndarray,
+                    mean_errors: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frames in which every feature was measured (finite errors)."""
     times, max_errors, mean_errors = (np.asarray(a, float) for a in (times, max_errors, mean_errors))
     complete = np.isfinite(max_errors) & np.isfinite(mean_errors)
-    return tracking_figures(times[complete], max_errors[complete], mean_errors[complete], converge_px)
+    return times[complete], max_errors[complete], mean_errors[complete]
 
 
 def tracking_figures(times: np.ndarray, max_errors: np.ndarray, mean_errors: np.ndarray,
