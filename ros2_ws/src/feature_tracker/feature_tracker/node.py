@@ -27,7 +27,7 @@ from feature_tracker.region import RegionOfInterestDetector, RegionSettings
 from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_grey, to_image_msg
+from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_bgr, to_grey, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
@@ -39,13 +39,6 @@ from ibvs_core.errors import IbvsInputError
 TRACK_CHOICES = ("part", "fixture")
 
 SIDES = ("left", "right")
-
-
-def to_bgr(image: np.ndarray, encoding: str) -> np.ndarray:
-    """The BGR view of an image of a supported encoding."""
-    if encoding == "mono8":
-        return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-    return cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if encoding == "rgb8" else image
 
 
 class FeatureTrackerNode(Node):

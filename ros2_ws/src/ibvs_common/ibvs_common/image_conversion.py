@@ -56,3 +56,11 @@ def to_grey(image: np.ndarray, encoding: str) -> np.ndarray:
     if encoding not in conversions:
         raise ImageConversionError(f"no greyscale of {encoding!r} images; one of {sorted(conversions)}")
     return image if conversions[encoding] is None else cv2.cvtColor(image, conversions[encoding])
+
+
+def to_bgr(image: np.ndarray, encoding: str) -> np.ndarray:
+    """The BGR view of an 8-bit image of ``encoding`` (bgr8 as it is)."""
+    conversions = {"mono8": cv2.COLOR_GRAY2BGR, "rgb8": cv2.COLOR_RGB2BGR, "bgr8": None}
+    if encoding not in conversions:
+        raise ImageConversionError(f"no BGR view of {encoding!r} images; one of {sorted(conversions)}")
+    return image if conversions[encoding] is None else cv2.cvtColor(image, conversions[encoding])
