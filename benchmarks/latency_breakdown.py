@@ -1,16 +1,21 @@
-"""The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy, and
-the pipeline in separate processes against composed in one.
+"""The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy: the
+pipeline in separate processes against composed in one, and the nodes' executor, rclpy's C++ ``EventsExecutor``
+(the default) against its ``SingleThreadedExecutor`` (``IBVS_EXECUTOR``), interleaved in one run.
 
 The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
-``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps): idle and busy, each with separate processes and
-composed (``--composed``). The lockstep runs are the same trial at 640x480 for ``--lockstep-duration`` sim
-seconds, separate and composed, for the image -> command latency without the realtime pacing. The runner's
-observer stamps the arrival of each frame's messages (raw image, rectified image, features, prediction,
-command): the differences give the stages (each including its input's DDS hop), and the nodes' own
-``<stage>_age_ms`` of /diagnostics add the driver's application. ``busy`` runs the same with another process
-spinning on one of the two cores; its last run gives the pipeline's nodes ``SCHED_FIFO`` (``--priority``,
-needs CAP_SYS_NICE). Printed: the image -> command latency, median, p99 and max per stage, the
-frames that got no command (dropped), and the tracking RMS.
+``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps); the lockstep runs are the same trial at 640x480 for
+``--lockstep-duration`` sim seconds, for the image -> command latency without the realtime pacing. Figures:
+
+- image -> command at the driver (wall time from the publication of a frame's images to the receipt of the
+  command stamped with it, both in the driver: ``image_to_command_age_ms_*`` of its /diagnostics), the loop's
+  own figure; and as the runner's observer sees it (its receipt of the raw image to its receipt of the
+  command: that observer is one more process on the two cores);
+- the stages from the observer's arrival stamps (each including its input's DDS hop), and each node's own
+  wall time from callback to output (``<stage>_processing_ms_*``);
+- the frames that got no command (dropped) and the tracking RMS.
+
+``busy`` runs with another process spinning on one of the two cores; the ``sched_fifo`` run gives the
+pipeline's nodes ``SCHED_FIFO`` (``--priority``, needs CAP_SYS_NICE).
 
     python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36]
 """
@@ -23,18 +28,27 @@ import subprocess
 import sys
 from pathlib import Path
 
+from ibvs_common.node_runner import EXECUTOR_VARIABLE
 from ibvs_common.ros_env import ros_environment
 from ibvs_core.files import write_atomically
 from ibvs_experiments.trial_metrics import json_ready
 
 SPIN = "while True: pass"
+PLAN = [("lockstep_640", "idle", "separate", False, "events"), ("lockstep_640", "idle", "separate", False, "single"),
+        ("lockstep_640", "idle", "composed", False, "events"), ("lockstep_640", "idle", "composed", False, "single"),
+        ("realtime_320", "idle", "separate", False, "events"), ("realtime_320", "idle", "separate", False, "single"),
+        ("realtime_320", "idle", "composed", False, "events"),
+        ("realtime_320", "busy", "separate", False, "events"), ("realtime_320", "busy", "separate", False, "single"),
+        ("realtime_320", "busy", "separate", True, "events")]
+"""(mode, load, layout, SCHED_FIFO, executor) of each run: the executors, old (``single``) and new
+(``events``), interleaved in one run of the benchmark."""
 
 
-def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, args: argparse.Namespace,
-        domain_id: int) -> dict:
+def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, executor: str,
+        args: argparse.Namespace, domain_id: int) -> dict:
     """One tracking trial; its latency figures."""
     out = args.out / label
-    env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log")}
+    env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log"), EXECUTOR_VARIABLE: executor}
     spinner = subprocess.Popen([sys.executable, "-c", SPIN]) if busy else None
     mode = ["--small", "--time-mode", "realtime", "--duration", str(args.duration)] if realtime else \
         ["--time-mode", "lockstep", "--duration", str(args.lockstep_duration)]
@@ -51,7 +65,11 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, a
     stages = report.get("stage_latency_ms", {})
     frames = stages.get("frames", {})
     return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime, "sched_fifo": priority,
+            "executor": executor,
             "image_to_command_ms": report.get("latency_ms", {}),
+            "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in
+                                           report.get("stage_reports", {}).get("scara_driver: driver", {}).items()
+                                           if k.startswith("image_to_command_age_ms_")},
             "stages": {k: v for k, v in stages.items() if k != "frames"},
             "frames": frames, "dropped_frames": frames.get("raw", 0) - frames.get("command", 0),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
@@ -68,16 +86,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain-id", type=int, default=77)
     parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the last run's nodes")
     args = parser.parse_args(argv)
-    plan = [("lockstep_640_separate", False, False, False, 0), ("lockstep_640_composed", False, True, False, 0),
-            ("realtime_320_idle_separate", False, False, True, 0), ("realtime_320_idle_composed", False, True, True, 0),
-            ("realtime_320_busy_separate", True, False, True, 0), ("realtime_320_busy_composed", True, True, True, 0),
-            ("realtime_320_busy_separate_sched_fifo", True, False, True, args.priority)]
-    results = [run(label, busy, composed, realtime, priority, args, args.domain_id + k)
-               for k, (label, busy, composed, realtime, priority) in enumerate(plan)]
+    plan = [(f"{mode}_{load}_{layout}{'_sched_fifo' if fifo else ''}_{executor}", load == "busy",
+             layout == "composed", mode == "realtime_320", args.priority if fifo else 0, executor)
+            for mode, load, layout, fifo, executor in PLAN]
+    results = [run(*entry, args, args.domain_id + k) for k, entry in enumerate(plan)]
     for result in results:
         latency = result["image_to_command_ms"]
+        driver = result["driver_image_to_command_ms"]
         print(f"\n{result['label']}: image -> command median {latency.get('median', float('nan')):.1f} ms, p99 "
-              f"{latency.get('p99', float('nan')):.1f} ms; frames {result['frames']}, dropped "
+              f"{latency.get('p99', float('nan')):.1f} ms (at the driver: {driver.get('median', float('nan')):.1f} / "
+              f"{driver.get('p99', float('nan')):.1f} ms); frames {result['frames']}, dropped "
               f"{result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px")
         print(f"  {'stage':28s} {'median':>8s} {'p99':>8s} {'max':>8s} (ms)")
         for stage, figures in result["stages"].items():

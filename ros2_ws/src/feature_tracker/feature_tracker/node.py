@@ -92,7 +92,6 @@ class FeatureTrackerNode(Node):
         self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image (drawn only "
                                      "while someone subscribes)")
         self._stats: Counter = Counter()
-        self._times: list[float] = []
         self.stage = StageLatency("features")
         self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
@@ -158,11 +157,10 @@ class FeatureTrackerNode(Node):
             self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._cloud_pub.publish(to_cloud(features, left_msg.header))
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp))
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp), started)
         self._stats.update(reasons)
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())
-        self._times.append(time.perf_counter() - started)
         if debug:
             self._debug_pub.publish(to_image_msg(self._overlay(colours[0], features, left_px), "rgb8",
                                                  left_msg.header))
@@ -184,15 +182,11 @@ class FeatureTrackerNode(Node):
         frames = self._stats["frames"]
         expected = frames * len(self.target.feature_names)
         values = dict(self._stats) | self.stage.values()
-        if self._times:
-            values["processing_ms_median"] = f"{1e3 * float(np.median(self._times)):.2f}"
-            values["processing_ms_max"] = f"{1e3 * max(self._times):.2f}"
         level = "ok" if frames and self._stats["features_matched"] == expected else "warn"
         message = (f"{self._stats['features_matched']}/{expected} features matched in {frames} frames" if frames
                    else "waiting for rectified images")
         self._diagnostics.publish(level, message, values)
         self._stats.clear()
-        self._times.clear()
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -4,17 +4,30 @@ rclpy's own signal handler would tear the context down before a node can send it
 runner installs its own SIGINT/SIGTERM handlers (``SignalHandlerOptions.NO``), stops spinning on a signal,
 calls the node's ``on_shutdown()`` (e.g. the driver stops the robot, the controller sends a zero
 command) while the context is still valid, then shuts rclpy down.
+
+The executor is rclpy's C++ ``EventsExecutor`` (``rclpy.experimental``): it dispatches each ready entity
+without rebuilding a wait set in Python, which costs the ``SingleThreadedExecutor`` about 0.5-1 ms per
+wake-up on this product's nodes (measured: a small-message round trip between two processes 0.14 ms
+against 0.66 ms). ``IBVS_EXECUTOR=single`` selects the ``SingleThreadedExecutor`` instead.
+
+With ``IBVS_PROFILE_DIR`` set, the spin loop runs under cProfile and its statistics are written at shutdown
+to ``$IBVS_PROFILE_DIR/<node name>.<pid>.prof`` (read them with ``python -m pstats``): where a node's time
+goes during a trial, in its own process.
 """
 from __future__ import annotations
 
+import cProfile
+import os
 import signal
 import sys
 import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -22,9 +35,18 @@ from ibvs_common.ros_env import apply_ros_environment
 from ibvs_core.errors import IbvsInputError
 
 SPIN_PERIOD_S = 0.05
-
-
+PROFILE_DIR_VARIABLE = "IBVS_PROFILE_DIR"
 STARTUP_ERROR_EXIT_CODE = 2
+EXECUTOR_VARIABLE = "IBVS_EXECUTOR"
+EXECUTORS = ("events", "single")
+
+
+def make_executor(context: Context | None = None) -> Executor:
+    """The executor ``IBVS_EXECUTOR`` names (``events``, the default, or ``single``) in ``context``."""
+    name = os.environ.get(EXECUTOR_VARIABLE) or EXECUTORS[0]
+    if name not in EXECUTORS:
+        raise IbvsInputError(f"{EXECUTOR_VARIABLE} must be one of {EXECUTORS}, got {name!r}")
+    return EventsExecutor(context=context) if name == "events" else SingleThreadedExecutor(context=context)
 
 
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
@@ -47,9 +69,11 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
     nodes: list[Node] = []
-    executor = SingleThreadedExecutor()
+    profiler: cProfile.Profile | None = None
+    executor: Executor | None = None
     try:
         try:
+            executor = make_executor()
             for make_node in makers:
                 nodes.append(make_node())
         except (IbvsInputError, ParameterException) as exc:
@@ -57,16 +81,25 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
             return STARTUP_ERROR_EXIT_CODE
         for node in nodes:
             executor.add_node(node)
+        profile_dir = os.environ.get(PROFILE_DIR_VARIABLE)
+        profiler = cProfile.Profile() if profile_dir else None
+        if profiler is not None:
+            profiler.enable()
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
     except ExternalShutdownException:
         pass
     finally:
+        if profiler is not None:
+            profiler.disable()
+            os.makedirs(profile_dir, exist_ok=True)
+            profiler.dump_stats(os.path.join(profile_dir, f"{nodes[0].get_name()}.{os.getpid()}.prof"))
         for node in nodes:
             on_shutdown = getattr(node, "on_shutdown", None)
             if on_shutdown is not None and rclpy.ok():
                 on_shutdown()
-        executor.shutdown()
+        if executor is not None:
+            executor.shutdown()
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()

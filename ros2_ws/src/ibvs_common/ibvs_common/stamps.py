@@ -1,6 +1,7 @@
 """builtin_interfaces/Time stamps as seconds and back, in one place."""
 from __future__ import annotations
 
+import time
 from collections import deque
 
 import numpy as np
@@ -37,24 +38,39 @@ class LatencyEstimate:
 
 
 class StageLatency:
-    """A pipeline stage's latency from stamps, always on: the age (s) of each of its outputs at publication (the
-    node's clock minus the image stamp it carries), over the last ``window`` frames, reported on /diagnostics
-    as median, p99 and max in ms. Consecutive stages' ages give the breakdown: capture -> rectified (stereo_camera),
-    -> features (feature_tracker), -> prediction (target_predictor), -> command (ibvs_controller), -> applied
-    (the driver)."""
+    """A pipeline stage's latency, always on, over the last ``window`` outputs, reported on /diagnostics as
+    median, p99 and max in ms:
+
+    - ``<stage>_age_ms``: the age of each output at publication (the node's clock minus the image stamp it
+      carries). Consecutive stages' ages give the breakdown: capture -> rectified (stereo_camera),
+      -> features (feature_tracker), -> prediction (target_predictor), -> command (ibvs_controller),
+      -> applied (the driver). In lockstep the clock stands still while the pipeline works, so these are 0;
+    - ``<stage>_processing_ms``: the wall time from the callback's start to the publication (``started``, a
+      ``time.perf_counter()``), which lockstep measures too: what the node itself adds, its input's
+      transport excluded.
+    """
 
     def __init__(self, stage: str, window: int = 300) -> None:
         self.stage = stage
         self._ages: deque[float] = deque(maxlen=window)
+        self._processing: deque[float] = deque(maxlen=window)
 
-    def add(self, age: float) -> None:
-        """One output, ``age`` seconds after its image."""
+    def add(self, age: float, started: float | None = None) -> None:
+        """One output, ``age`` seconds after its image, its callback started at ``started`` (perf_counter)."""
         self._ages.append(max(age, 0.0))
+        if started is not None:
+            self._processing.append(time.perf_counter() - started)
 
     def values(self) -> dict[str, str]:
-        """``<stage>_age_ms_{median,p99,max}`` of the window (empty before the first output)."""
-        if not self._ages:
-            return {}
-        ages = 1e3 * np.array(self._ages)
-        return {f"{self.stage}_age_ms_median": f"{np.median(ages):.2f}",
-                f"{self.stage}_age_ms_p99": f"{np.percentile(ages, 99):.2f}", f"{self.stage}_age_ms_max": f"{ages.max():.2f}"}
+        """``<stage>_age_ms_*`` and ``<stage>_processing_ms_*`` (median, p99, max) of the window (empty before
+        the first output)."""
+        return _percentiles(f"{self.stage}_age_ms", self._ages) | \
+            _percentiles(f"{self.stage}_processing_ms", self._processing)
+
+
+def _percentiles(name: str, seconds: deque[float]) -> dict[str, str]:
+    if not seconds:
+        return {}
+    ms = 1e3 * np.array(seconds)
+    return {f"{name}_median": f"{np.median(ms):.2f}", f"{name}_p99": f"{np.percentile(ms, 99):.2f}",
+            f"{name}_max": f"{ms.max():.2f}"}

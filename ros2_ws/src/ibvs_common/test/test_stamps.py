@@ -27,3 +27,16 @@ def test_a_stage_reports_the_median_p99_and_max_age_of_its_last_outputs():
     values = stage.values()
     assert values["features_age_ms_median"] == "50.50" and values["features_age_ms_max"] == "100.00"
     assert float(values["features_age_ms_p99"]) == pytest.approx(99.01)
+    assert not any("processing" in key for key in values)
+
+
+def test_a_stage_reports_the_wall_time_from_its_callback_start_to_the_output(monkeypatch):
+    clock = iter([10.004, 20.010])
+    monkeypatch.setattr("ibvs_common.stamps.time.perf_counter", lambda: next(clock))
+    stage = StageLatency("prediction")
+    stage.add(0.0, started=10.0)
+    stage.add(0.0, started=20.0)
+    values = stage.values()
+    assert values["prediction_processing_ms_median"] == "7.00"
+    assert values["prediction_processing_ms_max"] == "10.00"
+    assert values["prediction_age_ms_max"] == "0.00"

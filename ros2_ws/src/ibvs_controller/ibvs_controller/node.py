@@ -10,6 +10,7 @@ the state on ``/ibvs/status`` (std_msgs/String) and a summary on ``/diagnostics`
 """
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -215,6 +216,7 @@ class IbvsControllerNode(Node):
     def _answer(self, msg: PointCloud2, unpack) -> None:
         """One frame's command. A frame seen again (a lockstep resend) gets the same answer, not a second step
         of the task; an older frame than the last one (stale) gets none."""
+        started = time.perf_counter()
         stamp = msg.header.stamp
         now = stamp_to_seconds(stamp)
         if self.last_stamp is not None and now <= self.last_stamp:
@@ -238,7 +240,7 @@ class IbvsControllerNode(Node):
             self.task.on_bad_input()
             self.get_logger().warn(f"zero command: {exc}", throttle_duration_sec=2.0)
         self.last_answer = velocity
-        self._publish_command(velocity, stamp)
+        self._publish_command(velocity, stamp, started)
         self._status_pub.publish(String(data=self.task.status))
 
     def _step(self, features: StereoFeatures, now: float, period: float, stamp,
@@ -341,11 +343,11 @@ class IbvsControllerNode(Node):
         array.header.stamp = stamp
         self._step_pub.publish(array)
 
-    def _publish_command(self, velocity: np.ndarray, stamp) -> None:
+    def _publish_command(self, velocity: np.ndarray, stamp, started: float | None = None) -> None:
         msg = JointState(name=list(self.kinematics.joint_names), velocity=[float(v) for v in velocity])
         msg.header.stamp = stamp
         self._command_pub.publish(msg)
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(stamp))
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(stamp), started)
 
     def _load_setpoint(self, path: str) -> SetPoint:
         setpoint = load_setpoint(path)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -37,7 +38,22 @@ CASES = {
     "partial_occlusion_30pct": (("occlusion=0.3",), "lockstep", "LOST while occluded (zero motion); recovers"),
     "target_leaves_view": (("blank=true",), "lockstep", "LOST (zero motion); recovers when it is back"),
 }
+FINAL_WINDOW_S = 0.5
 SHORT = ("frame_drops_20pct", "delay_100ms_jitter_30ms", "target_leaves_view")
+
+
+def final_error(series: dict, window_s: float = FINAL_WINDOW_S) -> float | None:
+    """The last measured max point error (px) of a trial's series, if one falls in its last ``window_s``
+    seconds (the last frames of a trial may carry no features as the pipeline stops); ``None`` otherwise."""
+    times, errors = series.get("t", []), series.get("max_point_error_px", [])
+    if not times:
+        return None
+    for t, error in zip(reversed(times), reversed(errors)):
+        if t < times[-1] - window_s:
+            return None
+        if error is not None and math.isfinite(error):
+            return float(error)
+    return None
 
 
 def run_case(name: str, args: argparse.Namespace) -> dict:
@@ -51,14 +67,13 @@ def run_case(name: str, args: argparse.Namespace) -> dict:
         argv += ["--fault", fault]
     report = run_trial(build_parser().parse_args(argv))
     write_atomically(out / "report.json", json.dumps(json_ready(report), indent=1))
-    series = report.get("series", {})
-    errors = series.get("max_point_error_px", [])
+    final = final_error(report.get("series", {}))
     return {"case": name, "faults": list(faults), "time_mode": time_mode, "expected": expected,
             "states": report.get("states", []), "went_lost": "LOST" in report.get("states", []),
-            "converged_after_s": report.get("convergence_time_s"), "final_max_error_px": errors[-1] if errors else None,
+            "converged_after_s": report.get("convergence_time_s"), "final_max_error_px": final,
             "tracking_rms_px": report.get("tracking_rms_px"),
             "joint_limit_violations": report.get("joint_limit_violations"), "dead_nodes": report.get("dead_nodes"),
-            "ok": bool(report.get("success")) and (errors[-1] if errors else 1e9) < args.recovered_px,
+            "ok": bool(report.get("success")) and final is not None and final < args.recovered_px,
             "error": report.get("error")}
 
 

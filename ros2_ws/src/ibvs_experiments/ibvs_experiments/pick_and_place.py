@@ -280,7 +280,7 @@ class Monitor:
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            ages = {kv.key: kv.value for kv in status.values if "_age_ms_" in kv.key}
+            ages = {kv.key: kv.value for kv in status.values if "_age_ms_" in kv.key or "_processing_ms_" in kv.key}
             if ages:
                 self.stage_reports[status.name] = ages
             if status.name.startswith("target_predictor"):

@@ -98,3 +98,13 @@ def test_point_errors_are_the_measured_features_and_frames_missing_one_are_left_
     assert times.tolist() == [0.0] and max_errors.tolist() == [5.0], "the servo's own (predicted) errors are not used"
     old = {"t": [0.0], "max_point_error_px": [2.0], "mean_point_error_px": [1.0]}
     assert series_errors(old, goal_left, goal_right, "stereo")[1].tolist() == [2.0]
+
+
+def test_the_fault_suite_judges_the_last_measured_error_of_the_trials_last_half_second():
+    from ibvs_experiments.fault_suite import final_error
+
+    t = [9.0, 9.6, 9.8, 9.9, 10.0]
+    assert final_error({"t": t, "max_point_error_px": [5.0, 3.0, 0.4, None, None]}) == 0.4
+    assert final_error({"t": t, "max_point_error_px": [0.4, None, None, None, float("nan")]}) is None
+    assert final_error({"t": t, "max_point_error_px": [0.4, 0.3, 0.2, 0.1, 2.5]}) == 2.5
+    assert final_error({}) is None

@@ -48,6 +48,10 @@ FRAME_EPSILON = 1e-9
 REST_STEPS = 240
 LOCKSTEP_RESEND_S = 0.25
 REST_VELOCITY = 1e-4
+LOOP_WINDOW = 1200
+"""Frames over which the loop's image -> command latency is reported (40 s at 30 fps)."""
+LOOP_FORGET_S = 1.0
+"""Sim seconds after which a frame's publication time is forgotten (its command never came)."""
 
 
 def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStamped:
@@ -105,6 +109,9 @@ class ScaraDriverNode(DriverCommands, Node):
         self._running = threading.Event()
         self._lockstep_timeouts = 0
         self.command_age = StageLatency("applied")
+        self.loop_latency = StageLatency("image_to_command", window=LOOP_WINDOW)
+        self._published_at: dict[float, float] = {}
+        self._published_lock = threading.Lock()
         self._frames = 0
         self._last_frame: list[tuple[object, object]] = []
         self._rtf = 0.0
@@ -158,6 +165,10 @@ class ScaraDriverNode(DriverCommands, Node):
         a zero stamp means "unstamped" and skips the age check. Array commands carry no stamp at all.
         """
         stamp_s = None if stamp is None else stamp_to_seconds(stamp)
+        with self._published_lock:
+            published = None if stamp_s is None else self._published_at.pop(round(stamp_s, 6), None)
+        if published is not None:
+            self.loop_latency.add(time.monotonic() - published)
         try:
             if self.time_mode == "lockstep" and stamp_s is not None:
                 self.gate.check_stamp_age(self.world.time - stamp_s)
@@ -351,6 +362,11 @@ class ScaraDriverNode(DriverCommands, Node):
             self._last_frame += [(self._image_pubs[2 * index], to_image_msg(image, "rgb8", header)),
                                  (self._image_pubs[2 * index + 1], self._camera_info(header, side == "right"))]
         self._resend_frame()
+        if not self.twin:
+            with self._published_lock:
+                self._published_at[round(now, 6)] = time.monotonic()
+                for old in [k for k in self._published_at if k < now - LOOP_FORGET_S]:
+                    del self._published_at[old]
 
     def _resend_frame(self) -> None:
         """(Re)publish the last frame's images and camera_info (lockstep resends a frame nobody answered)."""
@@ -383,7 +399,7 @@ class ScaraDriverNode(DriverCommands, Node):
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
             "acceleration_violations": c.acceleration_violations, "out_of_order_commands": c.out_of_order,
-            **self.command_age.values(),
+            **self.command_age.values(), **self.loop_latency.values(),
             "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
             "suction_holding_part": self.world.suction_on})
 

@@ -141,16 +141,19 @@ class StereoCameraNode(Node):
         self.get_logger().warn(reason, throttle_duration_sec=2.0)
 
     def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
+        started = time.perf_counter()
         try:
             if self.rectifier is None:
                 self._calibration_from_topics()
             if left_msg.encoding != right_msg.encoding:
                 raise ImageConversionError(f"left is {left_msg.encoding}, right is {right_msg.encoding}")
-            self._publish(from_image_msg(left_msg), from_image_msg(right_msg), left_msg.encoding, left_msg.header)
+            self._publish(from_image_msg(left_msg), from_image_msg(right_msg), left_msg.encoding, left_msg.header,
+                          started)
         except (ImageConversionError, CalibrationError) as exc:
             self._fail(f"pair dropped: {exc}")
 
-    def _publish(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header) -> None:
+    def _publish(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header,
+                 started: float | None = None) -> None:
         grey = self.rectifier.rectify(to_grey(left, encoding), to_grey(right, encoding))
         colour = encoding != "mono8" and any(p.get_subscription_count() for p in self._colour_pubs.values())
         colour_rect = self.rectifier.rectify(left, right) if colour else (None, None)
@@ -162,7 +165,7 @@ class StereoCameraNode(Node):
                 self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, side_header))
             self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
         self.counters["pairs"] += 1
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(header.stamp))
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(header.stamp), started)
 
     def _open(self) -> None:
         if self.source == "usb":

@@ -83,7 +83,6 @@ class TargetPredictorNode(Node):
         self.stage = StageLatency("prediction")
         self.counters: Counter = Counter()
         self.last_frame = {"mean_nis": 0.0, "mean_innovation_mm": 0.0, "tracked": 0}
-        self._compute_times: list[float] = []
         self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
         self.create_subscription(JointState, "joint_states", self._on_joints, 50)
         self.infos = subscribe_rectified_camera_info(self)
@@ -94,7 +93,8 @@ class TargetPredictorNode(Node):
                                   "of a frame's stamp before extrapolating the last one", minimum=0.0, maximum=0.5,
                                   read_only=True)
         self._waiting: deque[tuple[float, PointCloud2]] = deque()
-        self.create_timer(0.01, self._flush_waiting, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._wait_timer = self.create_timer(0.01, self._flush_waiting, clock=Clock(clock_type=ClockType.STEADY_TIME),
+                                             autostart=False)
 
     def _estimator_settings(self, changed: dict) -> EstimatorSettings:
         return EstimatorSettings(**{name: changed.get(name, self.get_parameter(name).value)
@@ -123,14 +123,18 @@ class TargetPredictorNode(Node):
         self._flush_waiting()
 
     def _flush_waiting(self) -> None:
-        """Process the frames whose joint state has come, or that have waited ``joint_state_wait_s``."""
+        """Process the frames whose joint state has come, or that have waited ``joint_state_wait_s``; the
+        timer that polls runs only while a frame waits."""
         while self._waiting:
             arrived, msg = self._waiting[0]
             if not self.history.covers(stamp_to_seconds(msg.header.stamp)) and \
                     time.monotonic() - arrived < self.joint_wait:
+                if self._wait_timer.is_canceled():
+                    self._wait_timer.reset()
                 return
             self._waiting.popleft()
             self._process(msg)
+        self._wait_timer.cancel()
 
     def _camera_pose(self, q: np.ndarray) -> np.ndarray:
         return self.kinematics.forward(q) @ flange_to_rectified_left(self.rig, self.infos["left"])
@@ -172,24 +176,20 @@ class TargetPredictorNode(Node):
             prediction = untracked
             report = None
         self._prediction_pub.publish(to_prediction_cloud(prediction, msg.header))
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - t)
+        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - t, started)
         self.counters["frames"] += 1
         if report is not None:
             self.counters["rejected_outliers"] += report.rejected
             self.last_frame = {"mean_nis": report.mean_nis, "mean_innovation_mm": 1e3 * report.mean_innovation,
                                "tracked": int(prediction.tracked.sum())}
-        self._compute_times.append(time.perf_counter() - started)
 
     def _report(self) -> None:
         tracker = self.tracker
-        times = self._compute_times[-300:]
-        self._compute_times = times
         values = {"estimator": self.estimator, **self.counters, **{k: f"{v:.3f}" if isinstance(v, float) else v
                                                                   for k, v in self.last_frame.items()},
                   "resets": tracker.reset_count if tracker else 0, "features": tracker.count if tracker else 0,
                   "latency_s": f"{self.latency.value:.4f}",
                   "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency.value:.4f}",
-                  "compute_us_median": f"{1e6 * float(np.median(times)):.0f}" if times else "n/a",
                   **self.stage.values()}
         if tracker is None or self.counters["frames"] == 0:
             self._diagnostics.publish("warn", "waiting for features, joint states and camera_info", values)

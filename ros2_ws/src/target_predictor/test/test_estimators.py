@@ -1,12 +1,11 @@
 """Estimators on synthetic table-plane trajectories: prediction error, turning motion, gaps, outliers."""
-import time
 
 import numpy as np
 import pytest
 
 from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
-from target_predictor.estimators import ESTIMATORS, ctrv_jacobian, ctrv_step, make_estimator
+from target_predictor.estimators import ctrv_jacobian, ctrv_step, make_estimator
 
 PERIOD = 1.0 / 30.0
 LOOK_AHEAD = 0.1
@@ -121,13 +120,3 @@ def test_bad_input_is_refused():
         estimator.update(2.0, np.array([np.nan, 0.1]))
     with pytest.raises(IbvsInputError):
         make_estimator("particle")
-
-
-def test_every_estimator_is_fast_enough_for_a_frame():
-    for name in ESTIMATORS:
-        estimator = make_estimator(name)
-        start = time.perf_counter()
-        for k in range(300):
-            estimator.update(k * PERIOD, circular(k * PERIOD))
-            estimator.predict(k * PERIOD + LOOK_AHEAD)
-        assert (time.perf_counter() - start) / 300 < 0.005, name
