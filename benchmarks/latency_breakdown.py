@@ -12,7 +12,8 @@ The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, C
   command: that observer is one more process on the two cores);
 - the stages from the observer's arrival stamps (each including its input's DDS hop), and each node's own
   wall time from callback to output (``<stage>_processing_ms_*``);
-- the frames that got no command (dropped) and the tracking RMS.
+- the frames that got no command (dropped: the driver's ``frames_unanswered``, frames published more than
+  1 sim s ago whose command never came) and the tracking RMS.
 
 ``busy`` runs with another process spinning on one of the two cores; the ``sched_fifo`` run gives the
 pipeline's nodes ``SCHED_FIFO`` (``--priority``, needs CAP_SYS_NICE).
@@ -63,15 +64,15 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, e
             spinner.wait()
     report = json.loads((out / "report.json").read_text())
     stages = report.get("stage_latency_ms", {})
+    driver_report = report.get("stage_reports", {}).get("scara_driver: driver", {})
     frames = stages.get("frames", {})
     return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime, "sched_fifo": priority,
             "executor": executor,
             "image_to_command_ms": report.get("latency_ms", {}),
-            "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in
-                                           report.get("stage_reports", {}).get("scara_driver: driver", {}).items()
+            "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in driver_report.items()
                                            if k.startswith("image_to_command_age_ms_")},
             "stages": {k: v for k, v in stages.items() if k != "frames"},
-            "frames": frames, "dropped_frames": frames.get("raw", 0) - frames.get("command", 0),
+            "frames": frames, "dropped_frames": int(driver_report.get("frames_unanswered", -1)),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
             "node_reports": report.get("stage_reports", {}), "success": report.get("success")}
 

@@ -116,7 +116,7 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                                      "--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]))
     if "pick" in args.group:
         for seed in pick_seeds:
-            for name in PICK_SCENARIOS:
+            for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else "ekf"
                 trials.append(Trial("pick", f"{name} ({estimator})", name, seed,
                                     ["--small", "--estimator", estimator, "--timeout", "40"]))
@@ -153,7 +153,7 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
     series = report.get("series", {})
     if trial.group == "pick":
         return {"success": bool(report.get("success")), "grasp_s": report.get("grasp_time_s"),
-                "misalignment_mm": report.get("grasp_misalignment_mm"),
+                "attempts": report.get("grasp_attempts"), "misalignment_mm": report.get("grasp_misalignment_mm"),
                 "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
                 "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
     setpoint = load_setpoint(folder / "setpoint.yaml")
@@ -196,7 +196,7 @@ def summary(trials: list[Trial]) -> dict:
         print(f"\n{group}")
         for label, results in labels.items():
             keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "convergence_s", "grasp_s",
-                                "misalignment_mm", "placement_mm", "placement_deg") if k in results[0]]
+                                "attempts", "misalignment_mm", "placement_mm", "placement_deg") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"
             cell["joint_limit_violations"] = sum(r.get("joint_limit_violations") or 0 for r in results)
@@ -211,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--group", action="append", choices=GROUPS, help="repeatable; default: all")
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--pick-seeds", type=int, default=10)
+    parser.add_argument("--pick-scenario", action="append", choices=PICK_SCENARIOS,
+                        help="repeatable; default: every pick scenario")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")

@@ -19,6 +19,7 @@ ibvs_controller:
     converge_px: 1.5             # largest point error of convergence (px): ArUco corners are good to ~0.3-0.7 px
     converge_hold_s: 0.3
     auto_grasp: false            # after convergence: descend, grasp, place, release
+    grasp_attempts: 3            # a grip that holds nothing: lift, servo on the part again, try again (in all)
     grasp_offset: [0.0, 0.06, 0.0]  # tool move from the servo pose to the grasp, flange frame (m; z = descent);
                                  # the tool follows the part there (moving or not), ibvs_controller/grasp.py
     place_joints: [0.0, 0.0, 0.0, 0.0]   # taught joints above the fixture

@@ -113,6 +113,8 @@ class IbvsControllerNode(Node):
             converge_hold_s=declare(self, "converge_hold_s", 0.3, "time below converge_px (s)", minimum=0.0,
                                     maximum=10.0),
             auto_grasp=declare(self, "auto_grasp", False, "after convergence: descend, grasp, place"),
+            grasp_attempts=declare(self, "grasp_attempts", 3, "grasps tried when the suction finds nothing (lift, "
+                                   "servo on the part again); then FAULT", minimum=1, maximum=10),
             grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
                                        "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture")),

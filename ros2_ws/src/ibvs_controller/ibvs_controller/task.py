@@ -7,7 +7,9 @@ FAULT on bad input.
 - GRASP: the tool follows the part (moving or not) to the pose ``grasp_offset`` away from the converged one
   (flange frame: the servo set-point has the part under the camera rig, so the tool moves over it by the
   rig's offset and descends by the offset's z) with :class:`~ibvs_controller.grasp.GraspApproach`, switches
-  the suction on while still following, and lifts back.
+  the suction on while still following, and lifts back. When the suction finds nothing (a moving part that
+  changed its motion while out of view), it lifts back to the servo height (``GRASP:retry``) and servoes on
+  the part again, up to ``grasp_attempts`` attempts in all; then FAULT.
 - PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch the tracker to the
   fixture's marker (whatever the part's target model) and servo on it to the place set-point (fine),
   descend, release, lift; then switch the tracker back to the part.
@@ -69,6 +71,7 @@ class TaskSettings:
     converge_px: float = 1.5
     converge_hold_s: float = 0.3
     auto_grasp: bool = False
+    grasp_attempts: int = 1
     grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     place_joints: tuple[float, ...] = ()
     switch_settle_s: float = 0.1
@@ -124,6 +127,7 @@ class Task:
     history: list[str] = field(default_factory=list)
     last_command: np.ndarray = field(default_factory=lambda: np.zeros(4))
     approach: GraspApproach | None = None
+    grasp_attempts_made: int = 0
     grasp_settings: GraspSettings = field(default_factory=GraspSettings)
 
     @property
@@ -151,6 +155,7 @@ class Task:
         self.target = None
         self.approach = None
         self.suction_request = None
+        self.grasp_attempts_made = 0
         self.set_state(TaskState.SERVOING if on else TaskState.IDLE)
         return True, self.state.value
 
@@ -292,6 +297,7 @@ class Task:
             self.set_state(TaskState.FAULT, f"grasp unreachable: {exc}")
             return
         self.approach = approach
+        self.grasp_attempts_made += 1
         self.set_state(TaskState.GRASP, "descend")
 
     def joint_move(self, q: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -306,6 +312,10 @@ class Task:
         if (self.state, self.phase) == (TaskState.GRASP, "lift"):
             self.target = np.array(self.settings.place_joints, dtype=float)
             self.set_state(TaskState.PLACE, "move")
+        elif (self.state, self.phase) == (TaskState.GRASP, "retry"):
+            self.target = None
+            self.converged_since = None
+            self.set_state(TaskState.SERVOING)
         elif (self.state, self.phase) == (TaskState.PLACE, "move"):
             self.target = None
             self.set_state(TaskState.PLACE, "switch")
@@ -317,16 +327,17 @@ class Task:
             self.set_state(TaskState.IDLE, "done")
 
     def on_suction(self, held: bool, q: np.ndarray) -> None:
-        """The driver answered a suction request: lift after grip/release (FAULT if nothing was gripped)."""
+        """The driver answered a suction request: lift after grip/release; after a grip that held nothing, lift
+        to servo and try again while attempts are left (then FAULT)."""
         self.suction_request = None
         if self.phase == "grip":
             self.approach = None
-            if not held:
+            if not held and self.grasp_attempts_made >= self.settings.grasp_attempts:
                 self.set_state(TaskState.FAULT, "nothing gripped")
                 return
             self.target = q.copy()
             self.target[QUILL] -= self.descent
-            self.set_state(TaskState.GRASP, "lift")
+            self.set_state(TaskState.GRASP, "lift" if held else "retry")
         elif self.phase == "release":
             self.target = q.copy()
             self.target[QUILL] -= self.descent

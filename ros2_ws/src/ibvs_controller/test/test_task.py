@@ -6,7 +6,7 @@ from ibvs_controller.control_law import JointCommand
 from ibvs_controller.grasp import PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
-from ibvs_controller.task import SetSuction, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
+from ibvs_controller.task import QUILL, SetSuction, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
 from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import homogeneous, rot_z
 
@@ -210,3 +210,35 @@ def test_enable_at_enables_once_at_the_first_frame_at_or_after_its_time():
     task.enable(False)
     world.frame()
     assert task.state == TaskState.IDLE, "once only: a later disable holds"
+
+
+def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_attempts_are_spent():
+    task = make_task(grasp_attempts=2)
+    world = World(task)
+    world.error_px, world.servo_velocity = 0.5, 0.0
+    over_the_part = world.q.copy()
+    task.enable(True)
+    world.until(lambda s: s.request == SetSuction(True))
+    gripped_at = world.q.copy()
+    task.answer(SetSuction(True), False, world.now, world.q)
+    assert task.status == "GRASP:retry"
+    assert task.target[QUILL] == pytest.approx(gripped_at[QUILL] - task.descent), "lifts by the descent"
+    world.until(lambda s: task.state == TaskState.SERVOING)
+    world.q = over_the_part.copy()
+    world.until(lambda s: s.request == SetSuction(True))
+    assert task.history[:7] == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:retry", "SERVOING",
+                                "CONVERGED"]
+    task.answer(SetSuction(True), False, world.now, world.q)
+    assert task.status == "FAULT:nothing gripped", "the second attempt was the last"
+    task = make_task(grasp_attempts=2)
+    world = World(task)
+    world.error_px, world.servo_velocity = 0.5, 0.0
+    over_the_part = world.q.copy()
+    task.enable(True)
+    world.until(lambda s: s.request == SetSuction(True))
+    task.answer(SetSuction(True), False, world.now, world.q)
+    world.until(lambda s: task.state == TaskState.SERVOING)
+    world.q = over_the_part.copy()
+    world.until(lambda s: s.request == SetSuction(True))
+    task.answer(SetSuction(True), True, world.now, world.q)
+    assert task.status == "GRASP:lift", "a second attempt that holds the part goes on to place it"

@@ -280,7 +280,8 @@ class Monitor:
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            ages = {kv.key: kv.value for kv in status.values if "_age_ms_" in kv.key or "_processing_ms_" in kv.key}
+            ages = {kv.key: kv.value for kv in status.values
+                    if "_age_ms_" in kv.key or "_processing_ms_" in kv.key or kv.key == "frames_unanswered"}
             if ages:
                 self.stage_reports[status.name] = ages
             if status.name.startswith("target_predictor"):
@@ -317,6 +318,11 @@ class Monitor:
     def state(self) -> str:
         """The controller's last state."""
         return self.status[-1][1] if self.status else ""
+
+    def last_time_of(self, prefix: str, before: float | None = None) -> float | None:
+        """Sim time at which the controller last entered a state (at or before ``before``, if given)."""
+        return next((t for t, s in reversed(self.status) if s.startswith(prefix) and (before is None or t <= before)),
+                    None)
 
     def time_of(self, prefix: str) -> float | None:
         """Sim time at which the controller first entered a state."""
@@ -445,11 +451,13 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     wait_until(node, done, args.wall_timeout)
     settle = monitor.sim_time
     wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
-    converged_at, gripped_at, held_at = (monitor.time_of(s) for s in ("CONVERGED", "GRASP:grip", "GRASP:lift"))
+    converged_at, held_at = monitor.time_of("CONVERGED"), monitor.time_of("GRASP:lift")
+    gripped_at = monitor.last_time_of("GRASP:grip", before=held_at)
     report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
                "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
                "grasp_time_s": None if held_at is None else held_at - enabled_at,
+               "grasp_attempts": sum(s == "GRASP:descend" for _, s in monitor.status),
                "grasp_misalignment_mm": None, "grasp_yaw_misalignment_deg": None,
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
@@ -649,7 +657,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if report.get("grasp_time_s") is not None:
         misalignment = report.get("grasp_misalignment_mm")
         yaw = report.get("grasp_yaw_misalignment_deg")
-        print(f"  part held {report['grasp_time_s']:.2f} s (sim) after enable; tool-to-part misalignment at the grip "
+        attempts = report.get("grasp_attempts", 1)
+        print(f"  part held {report['grasp_time_s']:.2f} s (sim) after enable"
+              f"{f' at attempt {attempts}' if attempts > 1 else ''}; tool-to-part misalignment at the grip "
               f"{'n/a' if misalignment is None else f'{misalignment:.2f} mm, {yaw:.2f} deg'}")
     if not report.get("placement_checked", True):
         print("  placement not checked: the camera twin has no gripper (the part stays where it was)")

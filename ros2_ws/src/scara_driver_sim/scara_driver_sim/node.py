@@ -51,7 +51,7 @@ REST_VELOCITY = 1e-4
 LOOP_WINDOW = 1200
 """Frames over which the loop's image -> command latency is reported (40 s at 30 fps)."""
 LOOP_FORGET_S = 1.0
-"""Sim seconds after which a frame's publication time is forgotten (its command never came)."""
+"""Sim seconds after which a frame whose command never came is forgotten and counted as unanswered."""
 
 
 def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStamped:
@@ -112,6 +112,8 @@ class ScaraDriverNode(DriverCommands, Node):
         self.loop_latency = StageLatency("image_to_command", window=LOOP_WINDOW)
         self._published_at: dict[float, float] = {}
         self._published_lock = threading.Lock()
+        self._last_frame_time: float | None = None
+        self._frames_unanswered = 0
         self._frames = 0
         self._last_frame: list[tuple[object, object]] = []
         self._rtf = 0.0
@@ -361,17 +363,30 @@ class ScaraDriverNode(DriverCommands, Node):
             header = Header(stamp=stamp, frame_id=f"{side}_camera_optical_frame")
             self._last_frame += [(self._image_pubs[2 * index], to_image_msg(image, "rgb8", header)),
                                  (self._image_pubs[2 * index + 1], self._camera_info(header, side == "right"))]
+        self._last_frame_time = None if self.twin else now
         self._resend_frame()
         if not self.twin:
-            with self._published_lock:
-                self._published_at[round(now, 6)] = time.monotonic()
-                for old in [k for k in self._published_at if k < now - LOOP_FORGET_S]:
-                    del self._published_at[old]
+            self._mark_published(now)
 
     def _resend_frame(self) -> None:
-        """(Re)publish the last frame's images and camera_info (lockstep resends a frame nobody answered)."""
+        """(Re)publish the last frame's images and camera_info (lockstep resends a frame nobody answered); the
+        loop latency of the frame counts from its last publication."""
         for publisher, msg in self._last_frame:
             publisher.publish(msg)
+        key = None if self._last_frame_time is None else round(self._last_frame_time, 6)
+        with self._published_lock:
+            if key in self._published_at:
+                self._published_at[key] = time.monotonic()
+
+    def _mark_published(self, frame_time: float) -> None:
+        """Remember when a frame went out; frames older than ``LOOP_FORGET_S`` whose command never came are
+        counted as unanswered."""
+        with self._published_lock:
+            self._published_at[round(frame_time, 6)] = time.monotonic()
+            old = [k for k in self._published_at if k < frame_time - LOOP_FORGET_S]
+            for key in old:
+                del self._published_at[key]
+            self._frames_unanswered += len(old)
 
     def _camera_info(self, header: Header, right: bool) -> CameraInfo:
         cam, spec = self.world.camera, self.scenario.camera
@@ -399,7 +414,7 @@ class ScaraDriverNode(DriverCommands, Node):
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
             "acceleration_violations": c.acceleration_violations, "out_of_order_commands": c.out_of_order,
-            **self.command_age.values(), **self.loop_latency.values(),
+            **self.command_age.values(), **self.loop_latency.values(), "frames_unanswered": self._frames_unanswered,
             "position_clamps": c.position_clamps, "lockstep_timeouts": self._lockstep_timeouts,
             "suction_holding_part": self.world.suction_on})
 
