@@ -212,7 +212,8 @@ def test_enable_at_enables_once_at_the_first_frame_at_or_after_its_time():
     assert task.state == TaskState.IDLE, "once only: a later disable holds"
 
 
-def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_attempts_are_spent():
+@pytest.mark.parametrize("second_grip_holds", [False, True])
+def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_attempts_are_spent(second_grip_holds):
     task = make_task(grasp_attempts=2)
     world = World(task)
     world.error_px, world.servo_velocity = 0.5, 0.0
@@ -226,19 +227,8 @@ def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_att
     world.until(lambda s: task.state == TaskState.SERVOING)
     world.q = over_the_part.copy()
     world.until(lambda s: s.request == SetSuction(True))
-    assert task.history[:7] == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:retry", "SERVOING",
-                                "CONVERGED"]
-    task.answer(SetSuction(True), False, world.now, world.q)
-    assert task.status == "FAULT:nothing gripped", "the second attempt was the last"
-    task = make_task(grasp_attempts=2)
-    world = World(task)
-    world.error_px, world.servo_velocity = 0.5, 0.0
-    over_the_part = world.q.copy()
-    task.enable(True)
-    world.until(lambda s: s.request == SetSuction(True))
-    task.answer(SetSuction(True), False, world.now, world.q)
-    world.until(lambda s: task.state == TaskState.SERVOING)
-    world.q = over_the_part.copy()
-    world.until(lambda s: s.request == SetSuction(True))
-    task.answer(SetSuction(True), True, world.now, world.q)
-    assert task.status == "GRASP:lift", "a second attempt that holds the part goes on to place it"
+    assert task.history == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:retry", "SERVOING",
+                            "CONVERGED", "GRASP:descend", "GRASP:grip"]
+    task.answer(SetSuction(True), second_grip_holds, world.now, world.q)
+    assert task.status == ("GRASP:lift" if second_grip_holds else "FAULT:nothing gripped"), \
+        "a second grip that holds goes on to place; one that holds nothing was the last attempt"
