@@ -12,7 +12,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   640x480; realtime 320x240 with the CA filter, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
-  ArUco and round part (lockstep 320x240, EKF): success rate (ground truth: placed within 2 mm and 2 deg,
+  ArUco and round part (lockstep 320x240, EKF or ``--pick-estimator``): success rate (ground truth: placed within 2 mm and 2 deg,
   no joint limit), grasp time (enable -> part held) and the tool-to-part misalignment at the grip.
 
 Lockstep trials run ``--workers`` at a time (their figures do not depend on the load); realtime ones one at a
@@ -20,6 +20,7 @@ time, after them (``--time-mode`` runs only one kind: the realtime ones want an 
 Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
+        [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...]
 """
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ from ibvs_experiments.trial_metrics import (
     tracking_figures,
 )
 from scara_driver_sim.scenario import PathSpec
+from target_predictor.estimators import ESTIMATORS
 
 GROUPS = ("static", "tracking", "verged", "pick")
 PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "round_part_circular",
@@ -117,7 +119,7 @@ def plan(args: argparse.Namespace) -> list[Trial]:
     if "pick" in args.group:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
-                estimator = "none" if name.startswith("static") else "ekf"
+                estimator = "none" if name.startswith("static") else args.pick_estimator
                 trials.append(Trial("pick", f"{name} ({estimator})", name, seed,
                                     ["--small", "--estimator", estimator, "--timeout", "40"]))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
@@ -213,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pick-seeds", type=int, default=10)
     parser.add_argument("--pick-scenario", action="append", choices=PICK_SCENARIOS,
                         help="repeatable; default: every pick scenario")
+    parser.add_argument("--pick-estimator", choices=ESTIMATORS, default="ekf",
+                        help="the moving parts' estimator (the issue's pick runs with the EKF)")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")
