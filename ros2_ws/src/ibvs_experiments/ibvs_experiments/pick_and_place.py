@@ -280,10 +280,10 @@ class Monitor:
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            ages = {kv.key: kv.value for kv in status.values
-                    if "_age_ms_" in kv.key or "_processing_ms_" in kv.key or kv.key == "frames_unanswered"}
-            if ages:
-                self.stage_reports[status.name] = ages
+            timing = {kv.key: kv.value for kv in status.values
+                      if "_age_ms_" in kv.key or "_processing_ms_" in kv.key or kv.key == "frames_unanswered"}
+            if timing:
+                self.stage_reports[status.name] = timing
             if status.name.startswith("target_predictor"):
                 self.predictor_status.append({"t": f"{self.sim_time:.2f}", "message": status.message,
                                               **{kv.key: kv.value for kv in status.values}})

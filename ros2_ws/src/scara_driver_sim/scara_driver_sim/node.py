@@ -54,6 +54,12 @@ LOOP_FORGET_S = 1.0
 """Sim seconds after which a frame whose command never came is forgotten and counted as unanswered."""
 
 
+def frame_key(stamp_s: float) -> float:
+    """A frame's stamp (s) as the key its answer and its publication time are filed under (to the microsecond:
+    the stamp's nanoseconds round-trip through float seconds)."""
+    return round(stamp_s, 6)
+
+
 def pose_msg(pose: np.ndarray, stamp: Time, frame_id: str = "world") -> PoseStamped:
     """PoseStamped of a 4x4 transform."""
     msg = PoseStamped()
@@ -168,14 +174,14 @@ class ScaraDriverNode(DriverCommands, Node):
         """
         stamp_s = None if stamp is None else stamp_to_seconds(stamp)
         with self._published_lock:
-            published = None if stamp_s is None else self._published_at.pop(round(stamp_s, 6), None)
+            published = None if stamp_s is None else self._published_at.pop(frame_key(stamp_s), None)
         if published is not None:
             self.loop_latency.add(time.monotonic() - published)
         try:
             if self.time_mode == "lockstep" and stamp_s is not None:
                 self.gate.check_stamp_age(self.world.time - stamp_s)
                 with self._answer_ready:
-                    self._answers[round(stamp_s, 6)] = velocities
+                    self._answers[frame_key(stamp_s)] = velocities
                     self._answer_ready.notify_all()
             else:
                 age = None if not stamp_s else self.world.time - stamp_s
@@ -317,7 +323,7 @@ class ScaraDriverNode(DriverCommands, Node):
         return response
 
     def _apply_answer(self, frame_time: float) -> None:
-        key = round(frame_time, 6)
+        key = frame_key(frame_time)
         start = time.monotonic()
         deadline = start + self.lockstep_timeout
         resend_at = start + LOCKSTEP_RESEND_S
@@ -373,7 +379,7 @@ class ScaraDriverNode(DriverCommands, Node):
         loop latency of the frame counts from its last publication."""
         for publisher, msg in self._last_frame:
             publisher.publish(msg)
-        key = None if self._last_frame_time is None else round(self._last_frame_time, 6)
+        key = None if self._last_frame_time is None else frame_key(self._last_frame_time)
         with self._published_lock:
             if key in self._published_at:
                 self._published_at[key] = time.monotonic()
@@ -382,7 +388,7 @@ class ScaraDriverNode(DriverCommands, Node):
         """Remember when a frame went out; frames older than ``LOOP_FORGET_S`` whose command never came are
         counted as unanswered."""
         with self._published_lock:
-            self._published_at[round(frame_time, 6)] = time.monotonic()
+            self._published_at[frame_key(frame_time)] = time.monotonic()
             old = [k for k in self._published_at if k < frame_time - LOOP_FORGET_S]
             for key in old:
                 del self._published_at[key]
