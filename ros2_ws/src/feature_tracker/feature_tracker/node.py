@@ -92,6 +92,7 @@ class FeatureTrackerNode(Node):
         self.publish_debug = declare(self, "publish_debug_image", True, "publish the overlay image (drawn only "
                                      "while someone subscribes)")
         self._stats: Counter = Counter()
+        self._last_cloud: PointCloud2 | None = None
         self.stage = StageLatency("features")
         self._infos = subscribe_rectified_camera_info(self)
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
@@ -119,6 +120,7 @@ class FeatureTrackerNode(Node):
                 self.target = self.fixture_target if parameter.value == "fixture" else self.part_target
                 self.get_logger().info(f"now following the {parameter.value}")
         self._detectors = self._make_detectors()
+        self._last_cloud = None
         return SetParametersResult(successful=True)
 
     def _make_detectors(self) -> dict[str, RegionOfInterestDetector] | None:
@@ -127,7 +129,14 @@ class FeatureTrackerNode(Node):
             else None
 
     def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
+        """Features of one rectified pair. A pair seen again (a lockstep resend: the stamp of the last one) gets
+        the same cloud again, not a second search: the search window has moved since, and a second answer
+        could differ in the last digits, which would make a lockstep run depend on how often it was resent."""
         started = time.perf_counter()
+        if self._last_cloud is not None and self._last_cloud.header.stamp == left_msg.header.stamp:
+            self._stats["resent_pairs"] += 1
+            self._cloud_pub.publish(self._last_cloud)
+            return
         if set(self._infos) != set(SIDES):
             self._stats["waiting_for_camera_info"] += 1
             return
@@ -156,7 +165,8 @@ class FeatureTrackerNode(Node):
         if self._detectors:
             self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
-        self._cloud_pub.publish(to_cloud(features, left_msg.header))
+        self._last_cloud = to_cloud(features, left_msg.header)
+        self._cloud_pub.publish(self._last_cloud)
         self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp), started)
         self._stats.update(reasons)
         self._stats["frames"] += 1

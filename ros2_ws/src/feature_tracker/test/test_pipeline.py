@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import PointCloud2
+from sensor_msgs.msg import JointState, PointCloud2
 
 from ibvs_common.feature_cloud import from_cloud
 from ibvs_testing import node_process, wait_until
@@ -46,3 +46,23 @@ def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path,
     part_pose = pose_matrix(targets[key(cloud)])
     truth = (world_to_left @ part_pose @ np.c_[part_features(part).points, np.ones(len(features.ids))].T)[:3].T
     np.testing.assert_allclose(features.points, truth, atol=3e-3)
+
+
+def test_a_resent_pair_gets_the_same_features_again(ros_env, probe, tmp_path):
+    """A lockstep driver held at frame 0 resends it every 0.25 s; the tracker answers each resend with the cloud
+    of the first search (a second search, in the window the first one set, could differ in the last digits)."""
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(f"name: held\npart: aruco\npart_start: [0.268, 0.223, 0.4]\n{CAMERA}")
+    clouds = []
+    probe.create_subscription(PointCloud2, "/features/stereo", clouds.append, 10)
+    probe.create_publisher(JointState, "/scara/joint_velocity_cmd", 10)
+    with node_process("scara_driver_sim", "scara_driver_node", ros_env,
+                      ["-p", f"scenario_file:={scenario}", "-p", "renderer:=tiny", "-p", "time_mode:=lockstep",
+                       "-p", "hold_until_started:=true"]) as driver, \
+            node_process("stereo_camera", "stereo_camera_node", ros_env, []) as camera, \
+            node_process("feature_tracker", "feature_tracker_node", ros_env, []) as tracker:
+        assert wait_until(probe, lambda: len(clouds) >= 3, 60.0), (driver.lines[-3:], camera.lines[-3:],
+                                                                   tracker.lines[-3:])
+    assert {(c.header.stamp.sec, c.header.stamp.nanosec) for c in clouds} == {(0, 0)}
+    assert from_cloud(clouds[0]).valid.all()
+    assert all(c == clouds[0] for c in clouds[1:])
