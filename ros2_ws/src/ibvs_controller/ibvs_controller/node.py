@@ -230,24 +230,27 @@ class IbvsControllerNode(Node):
         self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - now)
         period = 1.0 / 30.0 if self.last_stamp is None else now - self.last_stamp
         self.last_stamp = now
-        velocity = np.zeros(4)
+        velocity, servoed = np.zeros(4), None
         try:
             received = unpack(msg)
             prediction = received if isinstance(received, TargetPrediction) else None
             features = received.features if prediction is not None else received
             self.last_features = features
-            velocity = self._step(features, now, min(period, 0.2), stamp, prediction)
+            velocity, servoed = self._step(features, now, min(period, 0.2), prediction)
         except IbvsInputError as exc:
             self._count_fault(str(exc))
             self.task.on_bad_input()
             self.get_logger().warn(f"zero command: {exc}", throttle_duration_sec=2.0)
         self.last_answer = velocity
         self._publish_command(velocity, stamp, started)
+        if servoed is not None:
+            self._report_step(servoed, stamp)
         self._status_pub.publish(String(data=self.task.status))
 
-    def _step(self, features: StereoFeatures, now: float, period: float, stamp,
-              prediction: TargetPrediction | None) -> np.ndarray:
-        """One step of the task, with the servo law evaluated on this frame's features."""
+    def _step(self, features: StereoFeatures, now: float, period: float,
+              prediction: TargetPrediction | None) -> tuple[np.ndarray, ServoStep | None]:
+        """One step of the task, with the servo law evaluated on this frame's features: the command, and the
+        servo step to report on ``ibvs/step`` (published after the command, which is on the loop's path)."""
         ready = set(self.infos) == {"left", "right"}
         if ready and self.task.servoing:
             self._check_pair()
@@ -286,10 +289,9 @@ class IbvsControllerNode(Node):
             self.counters["lost"] += 1
         if step.servo is not None:
             self.counters["steps"] += 1
-            self._report_step(step.servo, stamp)
         if step.request is not None:
             self._call(step.request, now)
-        return step.command
+        return step.command, step.servo
 
     def horizon(self) -> float:
         """The actuation horizon of this step (s): the parameter, or the measured latency + the driver's delay."""
@@ -328,7 +330,7 @@ class IbvsControllerNode(Node):
         self.counters["faults"] += 1
         self.counters["last_fault"] = message
 
-    def _report_step(self, step, stamp) -> None:
+    def _report_step(self, step: ServoStep, stamp) -> None:
         command = step.command
         self.last_step = {"error_norm_px": f"{command.error_norm:.3f}", "max_point_error_px":
                           f"{step.max_point_error_px:.3f}", "mean_point_error_px": f"{step.mean_point_error_px:.3f}",

@@ -124,7 +124,8 @@ class StereoCameraNode(Node):
         self.rectified = self.rectifier.rectified_calibrations()
         self.pair_id = self.rectifier.pair_id
         self.get_logger().info(f"rectified pair {self.pair_id}: rectified fx {self.rectifier.fx:.1f} px, "
-                               f"baseline {self.rectifier.baseline:.4f} m")
+                               f"baseline {self.rectifier.baseline:.4f} m"
+                               f"{'; maps are the identity, images passed through' if all(self.rectifier.identity) else ''}")
 
     def _calibration_from_topics(self) -> None:
         if set(self._camera_infos) != set(SIDES):

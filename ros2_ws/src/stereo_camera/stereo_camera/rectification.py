@@ -1,5 +1,8 @@
 """Stereo rectification with maps computed once (``initUndistortRectifyMap``), ``remap`` per frame.
 
+A side whose map is the identity (no distortion, already row-aligned, same projection: the simulator's
+parallel rig) is passed through: ``remap`` would copy it pixel for pixel, at ~1-2 ms a 640x480 image here.
+
 Works for parallel and verged (toed-in) rigs: ``stereoRectify`` rotates both cameras onto a common
 plane parallel to the baseline. The rectified pair is described by pinhole ``P`` matrices with the
 right one carrying ``Tx = -fx * baseline`` (REP / camera_info convention).
@@ -30,6 +33,8 @@ class StereoRectifier:
         self._maps = [cv2.initUndistortRectifyMap(cal.camera_matrix, cal.distortion, rot, proj, self.size,
                                                   cv2.CV_16SC2)
                       for cal, rot, proj in ((left, r1, p1), (right, r2, p2))]
+        grid = np.dstack(np.meshgrid(np.arange(self.size[0]), np.arange(self.size[1]))).astype(np.int16)
+        self.identity = tuple(bool(np.array_equal(m1, grid) and not m2.any()) for m1, m2 in self._maps)
         self._calibrations = (left, right)
 
     @property
@@ -48,12 +53,13 @@ class StereoRectifier:
         return float(self.left_projection[0, 0])
 
     def rectify(self, left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rectified left and right images (same size and type as the inputs)."""
+        """Rectified left and right images (same size and type as the inputs; an identity side's is its input)."""
         for name, image in (("left", left), ("right", right)):
             if image.shape[1::-1] != self.size:
                 raise CalibrationError(f"{name} image is {image.shape[1]}x{image.shape[0]}, "
                                        f"calibration is {self.size[0]}x{self.size[1]}")
-        return tuple(cv2.remap(image, m1, m2, cv2.INTER_LINEAR) for image, (m1, m2) in zip((left, right), self._maps))
+        return tuple(image if identity else cv2.remap(image, m1, m2, cv2.INTER_LINEAR)
+                     for image, (m1, m2), identity in zip((left, right), self._maps, self.identity))
 
     def rectified_calibrations(self) -> tuple[CameraCalibration, CameraCalibration]:
         """camera_info of the rectified images: no distortion, identity R, the rectified P (K = P[:3, :3])."""

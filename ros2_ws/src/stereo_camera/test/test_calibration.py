@@ -149,6 +149,23 @@ def test_rectified_images_move_pixels_where_the_points_say():
         rectifier.rectify(np.zeros((240, 320), np.uint8), raw)
 
 
+def test_an_ideal_parallel_rig_is_passed_through_and_any_other_is_remapped():
+    square = np.array([[622.0, 0.0, 320.0], [0.0, 622.0, 241.0], [0.0, 0.0, 1.0]])
+    ideal = CameraCalibration("cam", 640, 480, square, "plumb_bob", np.zeros(5), np.eye(3),
+                              np.hstack([square, np.zeros((3, 1))]))
+    parallel = StereoExtrinsics(np.eye(3), np.array([-0.06, 0.0, 0.0]))
+    rectifier = StereoRectifier(ideal, ideal, parallel)
+    assert rectifier.identity == (True, True)
+    image = np.random.default_rng(1).integers(0, 256, (480, 640), dtype=np.uint8)
+    left, right = rectifier.rectify(image, image)
+    assert left is image and right is image
+    for m1, m2 in rectifier._maps:
+        np.testing.assert_array_equal(cv2.remap(image, m1, m2, cv2.INTER_LINEAR), image)
+    assert StereoRectifier(camera(C920_DISTORTION), camera(C920_DISTORTION), parallel).identity == (False, False)
+    toed_in = StereoExtrinsics(cv2.Rodrigues(np.array([0.0, 0.087, 0.0]))[0], np.array([-0.06, 0.0, 0.0]))
+    assert StereoRectifier(ideal, ideal, toed_in).identity == (False, False)
+
+
 def test_charuco_board_is_detected_with_ids():
     board = Board(kind="charuco", cols=7, rows=5, square=0.03, marker=0.022)
     image = board._charuco_board().generateImage((700, 500), marginSize=20)
