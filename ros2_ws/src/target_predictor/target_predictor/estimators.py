@@ -1,4 +1,4 @@
-"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39), RLS and CA.
+"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39), RLS, CA and IMM.
 
 Each estimator tracks one point of the target on the table plane, ``(x, y)`` in metres in the robot's base
 frame, from time-stamped measurements (the triangulated feature mapped through forward kinematics), and
@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+from filterpy.kalman import ExtendedKalmanFilter, IMMEstimator, KalmanFilter
 
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
 
-ESTIMATORS = ("none", "kf", "ekf", "rls", "ca")
+ESTIMATORS = ("none", "kf", "ekf", "rls", "ca", "imm")
 CHI2_2DOF_997 = 11.62
 
 
@@ -39,6 +39,8 @@ class EstimatorSettings:
     forgetting: float = 0.8
     max_rejections: int = 3
     jerk_std: float = 0.002
+    manoeuvre_jerk_std: float = 0.03
+    mode_switch_probability: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -153,13 +155,15 @@ class ConstantVelocityKalman(_Base):
     def _noise_variance(self) -> float:
         return self.settings.acceleration_std ** 2
 
-    def _transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """State ``(x, y, vx, vy[, ax, ay])``: each axis a chain of integrators, white noise on the last."""
+    def _transition(self, dt: float, variance: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """State ``(x, y, vx, vy[, ax, ay])``: each axis a chain of integrators, white noise (``variance``, by
+        default the model's) on the last."""
         size = 2 * self.order
         f = np.eye(size)
         for k in range(1, self.order):
             f[np.arange(size - 2 * k), np.arange(2 * k, size)] = dt ** k / np.prod(np.arange(1, k + 1))
-        axis = Q_discrete_white_noise(dim=self.order, dt=max(dt, 1e-6), var=self._noise_variance())
+        axis = Q_discrete_white_noise(dim=self.order, dt=max(dt, 1e-6),
+                                      var=self._noise_variance() if variance is None else variance)
         q = np.zeros((size, size))
         for offset in (0, 1):
             index = np.arange(offset, size, 2)
@@ -196,6 +200,45 @@ class ConstantAccelerationKalman(ConstantVelocityKalman):
 
     def _noise_variance(self) -> float:
         return self.settings.jerk_std ** 2
+
+
+class InteractingMultipleModel(ConstantAccelerationKalman):
+    """IMM of two constant-acceleration Kalman filters (filterpy's ``IMMEstimator``): a smooth model (white
+    jerk ``jerk_std``) and a manoeuvre model (``manoeuvre_jerk_std``), switching with probability
+    ``mode_switch_probability`` per update. On a steady arc the smooth model dominates and filters the noise
+    as the CA filter does; on a tight curve or a speed change the manoeuvre model takes over, where the CA
+    filter lags (and its gate rejects the measurements it lags behind). The estimate is the mixture's;
+    gating uses the mixture's predicted covariance."""
+
+    def _start(self, t: float, z: np.ndarray) -> None:
+        filters = []
+        for _ in range(2):
+            super()._start(t, z)
+            filters.append(self._filter)
+        switch = self.settings.mode_switch_probability
+        self._filter = IMMEstimator(filters, np.array([0.5, 0.5]),
+                                    np.array([[1.0 - switch, switch], [switch, 1.0 - switch]]))
+
+    def _update(self, t: float, z: np.ndarray) -> Update:
+        imm = self._filter
+        dt = t - self.last_time
+        for model, jerk_std in zip(imm.filters, (self.settings.jerk_std, self.settings.manoeuvre_jerk_std)):
+            model.F, model.Q = self._transition(dt, jerk_std ** 2)
+        imm.predict()
+        h, r = imm.filters[0].H, imm.filters[0].R
+        innovation = z.reshape(2, 1) - h @ imm.x
+        nis = (innovation.T @ np.linalg.solve(h @ imm.P @ h.T + r, innovation)).item()
+        if nis > self.settings.gate:
+            return Update(False, innovation.ravel(), nis)
+        imm.update(z.reshape(2, 1))
+        return Update(True, innovation.ravel(), nis)
+
+    @property
+    def mode_probabilities(self) -> np.ndarray:
+        """Probabilities of the smooth and the manoeuvre model after the last update."""
+        if not self.initialized:
+            raise IbvsInputError("no measurement yet")
+        return self._filter.mu.copy()
 
 
 def ctrv_step(state: np.ndarray, dt: float) -> np.ndarray:
@@ -367,7 +410,7 @@ class RecursiveLeastSquares(_Base):
 def make_estimator(name: str, settings: EstimatorSettings | None = None) -> _Base:
     """The estimator by name (one of ``ESTIMATORS``)."""
     classes = {"none": NoPrediction, "kf": ConstantVelocityKalman, "ekf": CtrvExtendedKalman,
-               "rls": RecursiveLeastSquares, "ca": ConstantAccelerationKalman}
+               "rls": RecursiveLeastSquares, "ca": ConstantAccelerationKalman, "imm": InteractingMultipleModel}
     if name not in classes:
         raise IbvsInputError(f"unknown estimator {name!r}; one of {ESTIMATORS}")
     estimator = classes[name](settings or EstimatorSettings())

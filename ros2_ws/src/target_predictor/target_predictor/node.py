@@ -43,7 +43,7 @@ from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSett
 from target_predictor.table_tracker import TableTracker
 
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
-                        "forgetting", "max_rejections", "jerk_std")
+                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "mode_switch_probability")
 
 
 class TargetPredictorNode(Node):
@@ -53,7 +53,7 @@ class TargetPredictorNode(Node):
         super().__init__("target_predictor", **node_options)
         self.kinematics = ScaraKinematics()
         self.rig = declare_rig(self)
-        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls or ca (changeable at run time)",
+        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls, ca or imm (changeable at run time)",
                                  choices=ESTIMATORS)
         self.lookahead = declare(self, "lookahead_s", -1.0, "how far after the image stamp the part is predicted (s), "
                                  "seen from the camera as it was at the stamp (the controller adds the camera's "
@@ -65,8 +65,12 @@ class TargetPredictorNode(Node):
                 minimum=1e-6, maximum=10.0)
         declare(self, "turn_acceleration_std", defaults.turn_acceleration_std, "EKF turn-rate noise (rad/s^2)",
                 minimum=1e-6, maximum=100.0)
-        declare(self, "jerk_std", defaults.jerk_std, "CA model's white-noise jerk (m/s^3)", minimum=1e-6,
-                maximum=100.0)
+        declare(self, "jerk_std", defaults.jerk_std, "CA model's white-noise jerk (m/s^3); the IMM's smooth model",
+                minimum=1e-6, maximum=100.0)
+        declare(self, "manoeuvre_jerk_std", defaults.manoeuvre_jerk_std, "the IMM's manoeuvre model's white-noise "
+                "jerk (m/s^3)", minimum=1e-6, maximum=100.0)
+        declare(self, "mode_switch_probability", defaults.mode_switch_probability, "IMM: probability of a switch "
+                "between its two models per update", minimum=1e-4, maximum=0.5)
         declare(self, "gate", CHI2_2DOF_997, "NIS above which a measurement is an outlier", minimum=1.0,
                 maximum=1e6)
         declare(self, "loss_timeout", defaults.loss_timeout, "seconds without a measurement before a track resets",

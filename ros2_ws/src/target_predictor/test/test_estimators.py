@@ -44,7 +44,7 @@ def prediction_rms(name, path, noise=0.0005, drop=0.0, seconds=12.0, seed=0):
 @pytest.mark.parametrize("drop", [0.0, 0.2])
 def test_every_estimator_predicts_better_than_none(path, drop):
     baseline = prediction_rms("none", path, drop=drop)
-    for name, factor in (("kf", 0.5), ("ekf", 0.5), ("rls", 0.8), ("ca", 0.5)):
+    for name, factor in (("kf", 0.5), ("ekf", 0.5), ("rls", 0.8), ("ca", 0.5), ("imm", 0.5)):
         assert prediction_rms(name, path, drop=drop) < factor * baseline, name
 
 
@@ -67,8 +67,39 @@ def test_ca_follows_a_speed_change_that_kf_lags_and_predicts_with_its_accelerati
     np.testing.assert_allclose(position, accelerating(t + 0.1), atol=2e-4)
 
 
+def velocity_rms(name, path, speed_of, noise=0.00015, seconds=20.0, seed=0):
+    """RMS error (m/s) of the estimated velocity after a 3 s warm-up (what the servo feeds forward)."""
+    rng = np.random.default_rng(seed)
+    estimator = make_estimator(name)
+    errors = []
+    for k in range(int(seconds / PERIOD)):
+        t = k * PERIOD
+        estimator.update(t, path(t) + rng.normal(0.0, noise, 2))
+        if t > 3.0:
+            errors.append(np.linalg.norm(estimator.predict(t)[1] - speed_of(t)))
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_as_smooth_on_a_slow_circle():
+    omega = 0.04 / (0.04 * 0.9704)  # figure_eight_fast_verged.yaml: mean 4 cm/s, up to 8.5 cm/s^2
+    brisk = lambda t: figure_eight(t, omega=omega)
+    brisk_velocity = lambda t: np.array([0.04 * omega * np.cos(omega * t), 0.04 * omega * np.cos(2 * omega * t)])
+    slow = lambda t: circular(t, radius=0.03, speed=0.02)
+    slow_velocity = lambda t: 0.02 * np.array([-np.sin(0.02 * t / 0.03), np.cos(0.02 * t / 0.03)])
+    assert velocity_rms("imm", brisk, brisk_velocity) < 0.5 * velocity_rms("ca", brisk, brisk_velocity)
+    assert velocity_rms("imm", slow, slow_velocity) < 1.1 * velocity_rms("ca", slow, slow_velocity)
+    estimator = make_estimator("imm")
+    for k in range(90):
+        estimator.update(k * PERIOD, slow(k * PERIOD))
+    steady = estimator.mode_probabilities
+    for k in range(90, 100):
+        estimator.update(k * PERIOD, slow(k * PERIOD) + np.array([0.0005 * (k - 89) ** 2, 0.0]))
+    assert steady.sum() == pytest.approx(1.0) and steady[0] > 0.5
+    assert estimator.mode_probabilities[1] > steady[1], "a sudden acceleration shifts weight to the manoeuvre model"
+
+
 def test_velocity_estimates_on_a_line():
-    for name in ("kf", "ekf", "rls", "ca"):
+    for name in ("kf", "ekf", "rls", "ca", "imm"):
         estimator = make_estimator(name)
         for k in range(200):
             estimator.update(k * PERIOD, linear(k * PERIOD))
@@ -82,7 +113,7 @@ def test_ctrv_jacobian_matches_finite_differences(state):
     np.testing.assert_allclose(ctrv_jacobian(state, 0.05), numeric, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca"])
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm"])
 def test_outliers_are_gated_and_loss_resets(name):
     estimator = make_estimator(name)
     for k in range(60):
@@ -97,7 +128,7 @@ def test_outliers_are_gated_and_loss_resets(name):
     np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca"])
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm"])
 def test_a_reversal_restarts_the_track_after_max_rejections(name):
     estimator = make_estimator(name)
     for k in range(60):
