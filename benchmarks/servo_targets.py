@@ -8,7 +8,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   1.0 px held 0.5 s, of the mean point error and of the max point error (with image noise the max of
   eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
   320x240);
-- ``tracking``: the circle, figure-eight and line with the EKF and the CA filter: tracking RMS (lockstep
+- ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS (lockstep
   640x480; realtime 320x240 with the CA filter, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
@@ -20,7 +20,7 @@ time, after them (``--time-mode`` runs only one kind: the realtime ones want an 
 Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
-        [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...]
+        [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--tracking-estimator NAME ...]
 """
 from __future__ import annotations
 
@@ -55,6 +55,7 @@ GROUPS = ("static", "tracking", "verged", "pick")
 PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "round_part_circular",
                   "round_part_linear", "round_part_figure_eight", "round_part_random_walk", "static_round_part")
 TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
+TRACKING_ESTIMATORS = ("ekf", "ca", "imm")
 CONVEYOR_PHASE_FRACTION = 0.3
 VERGED_ROW_TOLERANCE_PX = 3.0
 REALTIME_ESTIMATOR = "ca"
@@ -98,7 +99,7 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                                 ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime"], True))
     if "tracking" in args.group:
         for name in TRACKING_SCENARIOS:
-            for estimator in ("ekf", "ca"):
+            for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
                 for seed in seeds:
                     base = ["--task", "track", "--duration", "10", "--estimator", estimator]
                     trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480", name, seed, base))
@@ -110,7 +111,7 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                                 ["--task", "track", "--duration", "10", "--estimator", "ca", "--small", "--time-mode",
                                  "realtime", "--no-latency-compensation"], True))
     if "verged" in args.group:
-        for estimator in ("ekf", "ca"):
+        for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
             for seed in seeds:
                 trials.append(Trial("verged", f"figure-eight 4 cm/s, 5 deg verged, {estimator}, lockstep 640x480",
                                     "figure_eight_fast_verged", seed,
@@ -217,6 +218,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="repeatable; default: every pick scenario")
     parser.add_argument("--pick-estimator", choices=ESTIMATORS, default="ekf",
                         help="the moving parts' estimator (the issue's pick runs with the EKF)")
+    parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,
+                        help="estimators of the tracking and verged groups (repeatable; default: ekf, ca, imm)")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")

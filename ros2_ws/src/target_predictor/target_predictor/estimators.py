@@ -15,6 +15,7 @@ filterpy provides the KF/EKF algebra; measurements are passed as (2, 1) arrays.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -134,17 +135,36 @@ class NoPrediction(_Base):
         return self.settings.measurement_std ** 2
 
 
+@lru_cache(maxsize=256)
+def integrator_chain(order: int, dt: float, variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """``F`` and ``Q`` of a chain of ``order`` integrators per axis over ``dt``, state ``(x, y, vx, vy, ...)``,
+    white noise of ``variance`` on the last (filterpy's ``Q_discrete_white_noise``). Cached (read-only
+    arrays): the frame period repeats, and building them was most of a CA update's time."""
+    size = 2 * order
+    f = np.eye(size)
+    for k in range(1, order):
+        f[np.arange(size - 2 * k), np.arange(2 * k, size)] = dt ** k / np.prod(np.arange(1, k + 1))
+    axis = Q_discrete_white_noise(dim=order, dt=max(dt, 1e-6), var=variance)
+    q = np.zeros((size, size))
+    for offset in (0, 1):
+        index = np.arange(offset, size, 2)
+        q[np.ix_(index, index)] = axis
+    f.flags.writeable = q.flags.writeable = False
+    return f, q
+
+
 class ConstantVelocityKalman(_Base):
     """Linear Kalman filter, state ``(x, y, vx, vy)``, white-noise acceleration."""
 
     order = 2
+    filter_class: type[KalmanFilter] = KalmanFilter
 
     def _reset(self) -> None:
         self._filter = None
 
     def _start(self, t: float, z: np.ndarray) -> None:
         size = 2 * self.order
-        kf = KalmanFilter(dim_x=size, dim_z=2)
+        kf = self.filter_class(dim_x=size, dim_z=2)
         kf.x = np.zeros((size, 1))
         kf.x[:2, 0] = z
         kf.H = np.eye(2, size)
@@ -158,17 +178,7 @@ class ConstantVelocityKalman(_Base):
     def _transition(self, dt: float, variance: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """State ``(x, y, vx, vy[, ax, ay])``: each axis a chain of integrators, white noise (``variance``, by
         default the model's) on the last."""
-        size = 2 * self.order
-        f = np.eye(size)
-        for k in range(1, self.order):
-            f[np.arange(size - 2 * k), np.arange(2 * k, size)] = dt ** k / np.prod(np.arange(1, k + 1))
-        axis = Q_discrete_white_noise(dim=self.order, dt=max(dt, 1e-6),
-                                      var=self._noise_variance() if variance is None else variance)
-        q = np.zeros((size, size))
-        for offset in (0, 1):
-            index = np.arange(offset, size, 2)
-            q[np.ix_(index, index)] = axis
-        return f, q
+        return integrator_chain(self.order, round(dt, 9), self._noise_variance() if variance is None else variance)
 
     def _update(self, t: float, z: np.ndarray) -> Update:
         kf = self._filter
@@ -202,6 +212,19 @@ class ConstantAccelerationKalman(ConstantVelocityKalman):
         return self.settings.jerk_std ** 2
 
 
+class _ClosedFormLikelihoodKalman(KalmanFilter):
+    """filterpy's ``KalmanFilter`` with the log-likelihood of its last innovation in closed form: scipy's general
+    multivariate normal, which filterpy calls, was half the time of an IMM update."""
+
+    @property
+    def log_likelihood(self) -> float:
+        if self._log_likelihood is None:
+            innovation, covariance = self.y.ravel(), self.S
+            self._log_likelihood = -0.5 * float(innovation @ np.linalg.solve(covariance, innovation)
+                                                + np.linalg.slogdet(2.0 * np.pi * covariance)[1])
+        return self._log_likelihood
+
+
 class InteractingMultipleModel(ConstantAccelerationKalman):
     """IMM of two constant-acceleration Kalman filters (filterpy's ``IMMEstimator``): a smooth model (white
     jerk ``jerk_std``) and a manoeuvre model (``manoeuvre_jerk_std``), switching with probability
@@ -209,6 +232,8 @@ class InteractingMultipleModel(ConstantAccelerationKalman):
     as the CA filter does; on a tight curve or a speed change the manoeuvre model takes over, where the CA
     filter lags (and its gate rejects the measurements it lags behind). The estimate is the mixture's;
     gating uses the mixture's predicted covariance."""
+
+    filter_class = _ClosedFormLikelihoodKalman
 
     def _start(self, t: float, z: np.ndarray) -> None:
         filters = []
