@@ -47,7 +47,7 @@ ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleratio
 
 
 class TargetPredictorNode(Node):
-    """KF / EKF / RLS prediction of the target's features, ego-motion removed through forward kinematics."""
+    """KF / EKF / RLS / CA / IMM prediction of the target's features, ego-motion removed through forward kinematics."""
 
     def __init__(self, **node_options: Any) -> None:
         super().__init__("target_predictor", **node_options)

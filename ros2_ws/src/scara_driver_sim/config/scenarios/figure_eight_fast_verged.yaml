@@ -1,5 +1,5 @@
-# A brisk figure-eight (mean 4 cm/s, half-size 4 cm: up to 2.7 cm/s^2) seen by a rig toed in by 5 deg; the
-# fast-servo benchmark's hardest tracking case.
+# A brisk figure-eight (mean 4 cm/s, half-size 4 cm: up to 8.5 cm/s^2 across the loops) seen by a rig
+# toed in by 5 deg; the fast-servo benchmark's hardest tracking case.
 name: figure_eight_fast_verged
 part: aruco
 part_start: [0.235, 0.205, 0.4]
