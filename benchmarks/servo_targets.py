@@ -20,7 +20,8 @@ time, after them (``--time-mode`` runs only one kind: the realtime ones want an 
 Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
-        [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--tracking-estimator NAME ...]
+        [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--predictor-param NAME:=VALUE ...]
+        [--tracking-estimator NAME ...]
 """
 from __future__ import annotations
 
@@ -121,8 +122,10 @@ def plan(args: argparse.Namespace) -> list[Trial]:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else args.pick_estimator
-                trials.append(Trial("pick", f"{name} ({estimator})", name, seed,
-                                    ["--small", "--estimator", estimator, "--timeout", "40"]))
+                tuned = [f"--predictor-param={setting}" for setting in args.predictor_param or ()]
+                settings = " ".join(setting.replace(":=", "=") for setting in args.predictor_param or ())
+                trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''})",
+                                    name, seed, ["--small", "--estimator", estimator, "--timeout", "40", *tuned]))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
     return trials
 
@@ -218,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="repeatable; default: every pick scenario")
     parser.add_argument("--pick-estimator", choices=ESTIMATORS, default="ekf",
                         help="the moving parts' estimator (the issue's pick runs with the EKF)")
+    parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
+                        help="a target_predictor parameter for the pick trials (repeatable)")
     parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,
                         help="estimators of the tracking and verged groups (repeatable; default: ekf, ca, imm)")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
