@@ -181,16 +181,20 @@ class ConstantVelocityKalman(_Base):
         return integrator_chain(self.order, round(dt, 9), self._noise_variance() if variance is None else variance)
 
     def _update(self, t: float, z: np.ndarray) -> Update:
-        kf = self._filter
-        kf.F, kf.Q = self._transition(t - self.last_time)
-        kf.predict()
-        innovation = z.reshape(2, 1) - kf.H @ kf.x
-        s = kf.H @ kf.P @ kf.H.T + kf.R
-        nis = (innovation.T @ np.linalg.solve(s, innovation)).item()
+        self._predict_filter(t - self.last_time)
+        filter_ = self._filter
+        h, r = np.eye(2, 2 * self.order), np.eye(2) * self.settings.measurement_std ** 2
+        innovation = z.reshape(2, 1) - h @ filter_.x
+        nis = (innovation.T @ np.linalg.solve(h @ filter_.P @ h.T + r, innovation)).item()
         if nis > self.settings.gate:
             return Update(False, innovation.ravel(), nis)
-        kf.update(z.reshape(2, 1))
+        filter_.update(z.reshape(2, 1))
         return Update(True, innovation.ravel(), nis)
+
+    def _predict_filter(self, dt: float) -> None:
+        """The filter's predict step over ``dt``, before a measurement is gated and folded in."""
+        self._filter.F, self._filter.Q = self._transition(dt)
+        self._filter.predict()
 
     def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         f, _ = self._transition(t - self.last_time)
@@ -231,7 +235,7 @@ class InteractingMultipleModel(ConstantAccelerationKalman):
     ``mode_switch_probability`` per update. On a steady arc the smooth model dominates and filters the noise
     as the CA filter does; on a tight curve or a speed change the manoeuvre model takes over, where the CA
     filter lags (and its gate rejects the measurements it lags behind). The estimate is the mixture's;
-    gating uses the mixture's predicted covariance."""
+    the gate uses the mixture's predicted state and covariance."""
 
     filter_class = _ClosedFormLikelihoodKalman
 
@@ -244,19 +248,10 @@ class InteractingMultipleModel(ConstantAccelerationKalman):
         self._filter = IMMEstimator(filters, np.array([0.5, 0.5]),
                                     np.array([[1.0 - switch, switch], [switch, 1.0 - switch]]))
 
-    def _update(self, t: float, z: np.ndarray) -> Update:
-        imm = self._filter
-        dt = t - self.last_time
-        for model, jerk_std in zip(imm.filters, (self.settings.jerk_std, self.settings.manoeuvre_jerk_std)):
+    def _predict_filter(self, dt: float) -> None:
+        for model, jerk_std in zip(self._filter.filters, (self.settings.jerk_std, self.settings.manoeuvre_jerk_std)):
             model.F, model.Q = self._transition(dt, jerk_std ** 2)
-        imm.predict()
-        h, r = imm.filters[0].H, imm.filters[0].R
-        innovation = z.reshape(2, 1) - h @ imm.x
-        nis = (innovation.T @ np.linalg.solve(h @ imm.P @ h.T + r, innovation)).item()
-        if nis > self.settings.gate:
-            return Update(False, innovation.ravel(), nis)
-        imm.update(z.reshape(2, 1))
-        return Update(True, innovation.ravel(), nis)
+        self._filter.predict()
 
     @property
     def mode_probabilities(self) -> np.ndarray:
