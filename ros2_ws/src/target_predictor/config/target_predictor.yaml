@@ -7,7 +7,7 @@ target_predictor:
     lookahead_s: -1.0            # the part predicted this long after the image (s); < 0: the measured latency
     measurement_std: 0.0005      # table-position noise of a triangulated feature (m)
     acceleration_std: 0.05       # KF/EKF white-noise acceleration (m/s^2)
-    turn_acceleration_std: 2.0   # EKF turn-rate noise (rad/s^2)
+    turn_acceleration_std: 5.0   # EKF turn-rate noise (rad/s^2): 2.0 lagged the figure-eight's turns
     gate: 11.62                  # NIS gate (chi-square, 2 dof, 99.7 %): above it a measurement is an outlier
     loss_timeout: 0.5            # s without an accepted measurement before a track restarts
     forgetting: 0.8              # RLS forgetting factor per sample

@@ -34,7 +34,7 @@ class EstimatorSettings:
 
     measurement_std: float = 0.0005
     acceleration_std: float = 0.05
-    turn_acceleration_std: float = 2.0
+    turn_acceleration_std: float = 5.0
     gate: float = CHI2_2DOF_997
     loss_timeout: float = 0.5
     forgetting: float = 0.8
