@@ -31,7 +31,7 @@ from ibvs_common.image_conversion import ImageConversionError, from_image_msg, t
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
-from ibvs_common.stamps import StageLatency, stamp_to_seconds
+from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
@@ -167,7 +167,7 @@ class FeatureTrackerNode(Node):
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._last_cloud = to_cloud(features, left_msg.header)
         self._cloud_pub.publish(self._last_cloud)
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(left_msg.header.stamp), started)
+        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(left_msg.header.stamp)), started)
         self._stats.update(reasons)
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())

@@ -19,6 +19,12 @@ def seconds_to_stamp(seconds: float) -> Time:
     return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
 
 
+def age_s(clock, stamp_s: float) -> float:
+    """Seconds from the stamp ``stamp_s`` to ``clock``'s now (a node's rclpy clock: sim time under
+    ``use_sim_time``)."""
+    return clock.now().nanoseconds * 1e-9 - stamp_s
+
+
 def stamp_key(stamp: Time) -> tuple[int, int]:
     """A hashable, exact form of a stamp (for matching messages of one frame)."""
     return stamp.sec, stamp.nanosec

@@ -31,7 +31,7 @@ from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.qos import LATEST_FRAME
-from ibvs_common.stamps import LatencyEstimate, StageLatency, stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, StageLatency, age_s, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -227,7 +227,7 @@ class IbvsControllerNode(Node):
             else:
                 self.counters["stale_frames"] += 1
             return
-        self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - now)
+        self.latency.add(age_s(self.get_clock(), now))
         period = 1.0 / 30.0 if self.last_stamp is None else now - self.last_stamp
         self.last_stamp = now
         velocity, servoed = np.zeros(4), None
@@ -351,7 +351,7 @@ class IbvsControllerNode(Node):
         msg = JointState(name=list(self.kinematics.joint_names), velocity=[float(v) for v in velocity])
         msg.header.stamp = stamp
         self._command_pub.publish(msg)
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(stamp), started)
+        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(stamp)), started)
 
     def _load_setpoint(self, path: str) -> SetPoint:
         setpoint = load_setpoint(path)

@@ -20,7 +20,7 @@ from std_srvs.srv import SetBool
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.parameters import declare, declare_kinematics
-from ibvs_common.stamps import stamp_to_seconds
+from ibvs_common.stamps import age_s, stamp_to_seconds
 from scara_driver_sim import protocol as p
 from scara_driver_sim.commands import DriverCommands, declare_safety_gate
 from scara_driver_sim.safety import CommandRejected
@@ -55,7 +55,7 @@ class SerialDriverNode(DriverCommands, Node):
 
     def _accept(self, velocities: np.ndarray, stamp) -> None:
         stamp_s = None if stamp is None else stamp_to_seconds(stamp)
-        age = None if not stamp_s else self.get_clock().now().nanoseconds * 1e-9 - stamp_s
+        age = None if not stamp_s else age_s(self.get_clock(), stamp_s)
         try:
             self.gate.submit(velocities, time.monotonic(), stamp_age=age, stamp=stamp_s or None)
         except CommandRejected as exc:

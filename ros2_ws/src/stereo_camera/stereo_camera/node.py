@@ -27,7 +27,7 @@ from ibvs_common.image_conversion import ImageConversionError, from_image_msg, t
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
-from ibvs_common.stamps import StageLatency, stamp_to_seconds
+from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from stereo_camera.calibration_io import (
     CalibrationError,
@@ -166,7 +166,7 @@ class StereoCameraNode(Node):
                 self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, side_header))
             self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
         self.counters["pairs"] += 1
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - stamp_to_seconds(header.stamp), started)
+        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(header.stamp)), started)
 
     def _open(self) -> None:
         if self.source == "usb":

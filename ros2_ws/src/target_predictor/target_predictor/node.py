@@ -28,7 +28,7 @@ from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_predicti
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_FRAME
-from ibvs_common.stamps import LatencyEstimate, StageLatency, stamp_to_seconds
+from ibvs_common.stamps import LatencyEstimate, StageLatency, age_s, stamp_to_seconds
 from ibvs_common.stereo_info import (
     declare_rig,
     flange_to_rectified_left,
@@ -161,7 +161,7 @@ class TargetPredictorNode(Node):
         count = len(features.ids)
         if self.tracker is None or self.tracker.count != count:
             self.tracker = TableTracker(self.estimator, count, self.settings)
-        self.latency.add(self.get_clock().now().nanoseconds * 1e-9 - t)
+        self.latency.add(age_s(self.get_clock(), t))
         q = self.history.at(t)
         untracked = TargetPrediction(features, np.zeros((count, 2)), np.zeros((count, 2)), np.full(count, np.nan),
                                      np.zeros(count, dtype=bool))
@@ -180,7 +180,7 @@ class TargetPredictorNode(Node):
             prediction = untracked
             report = None
         self._prediction_pub.publish(to_prediction_cloud(prediction, msg.header))
-        self.stage.add(self.get_clock().now().nanoseconds * 1e-9 - t, started)
+        self.stage.add(age_s(self.get_clock(), t), started)
         self.counters["frames"] += 1
         if report is not None:
             self.counters["rejected_outliers"] += report.rejected
