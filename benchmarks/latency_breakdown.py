@@ -1,6 +1,6 @@
 """The loop's latency stage by stage over >= 1,000 frames, on an idle machine and with one core kept busy: the
-pipeline in separate processes against composed in one, and the nodes' executor, rclpy's C++ ``EventsExecutor``
-(the default) against its ``SingleThreadedExecutor`` (``IBVS_EXECUTOR``), interleaved in one run.
+pipeline in separate processes against composed in one, each without and with the kernel's CPU latency request
+held at 0 us (``--cpu-latency-us 0``: idle cores poll instead of halting), interleaved in one run.
 
 The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
 ``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps); the lockstep runs are the same trial at 640x480 for
@@ -15,10 +15,13 @@ The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, C
 - the frames that got no command (dropped: the driver's ``frames_unanswered``, frames published more than
   1 sim s ago whose command never came) and the tracking RMS.
 
-``busy`` runs with another process spinning on one of the two cores; the ``sched_fifo`` run gives the
-pipeline's nodes ``SCHED_FIFO`` (``--priority``, needs CAP_SYS_NICE).
+``busy`` runs with another process spinning on one of the two cores; the ``sched_fifo`` runs give the
+pipeline's nodes ``SCHED_FIFO`` (``--priority``, needs CAP_SYS_NICE); ``cpu_latency_0`` runs hold the CPU latency
+request (needs write access to /dev/cpu_dma_latency). ``--rounds`` repeats the plan, interleaved. The nodes'
+executor is ``--executor`` (rclpy's C++ ``EventsExecutor`` by default; ``single``: its
+``SingleThreadedExecutor``, the default before, 4-8 ms slower here).
 
-    python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36]
+    python benchmarks/latency_breakdown.py --json results/latency_breakdown.json [--duration 36] [--rounds 2]
 """
 from __future__ import annotations
 
@@ -35,28 +38,27 @@ from ibvs_core.files import write_atomically
 from ibvs_experiments.trial_metrics import json_ready
 
 SPIN = "while True: pass"
-PLAN = [("lockstep_640", "idle", "separate", False, "events"), ("lockstep_640", "idle", "separate", False, "single"),
-        ("lockstep_640", "idle", "composed", False, "events"), ("lockstep_640", "idle", "composed", False, "single"),
-        ("realtime_320", "idle", "separate", False, "events"), ("realtime_320", "idle", "separate", False, "single"),
-        ("realtime_320", "idle", "composed", False, "events"),
-        ("realtime_320", "busy", "separate", False, "events"), ("realtime_320", "busy", "separate", False, "single"),
-        ("realtime_320", "busy", "separate", True, "events")]
-"""(mode, load, layout, SCHED_FIFO, executor) of each run: the executors, old (``single``) and new
-(``events``), interleaved in one run of the benchmark."""
+PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "composed", False),
+        ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "composed", False),
+        ("realtime_320", "busy", "separate", False), ("realtime_320", "busy", "separate", True)]
+"""(mode, load, layout, SCHED_FIFO) of each pair of runs: without and with the CPU latency request, one after
+the other."""
 
 
-def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, executor: str,
+def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, cpu_latency: int | None,
         args: argparse.Namespace, domain_id: int) -> dict:
     """One tracking trial; its latency figures."""
     out = args.out / label
-    env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log"), EXECUTOR_VARIABLE: executor}
+    env = {**os.environ, **ros_environment(domain_id=domain_id, log_dir=out / "ros_log"),
+           EXECUTOR_VARIABLE: args.executor}
     spinner = subprocess.Popen([sys.executable, "-c", SPIN]) if busy else None
     mode = ["--small", "--time-mode", "realtime", "--duration", str(args.duration)] if realtime else \
         ["--time-mode", "lockstep", "--duration", str(args.lockstep_duration)]
     try:
         subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
                         "circular", "--estimator", "ca", "--renderer", "tiny", *mode, "--out", str(out)] +
-                       (["--composed"] if composed else []) + ["--realtime-priority", str(priority)], env=env,
+                       (["--composed"] if composed else []) + ["--realtime-priority", str(priority)] +
+                       ([] if cpu_latency is None else ["--cpu-latency-us", str(cpu_latency)]), env=env,
                        capture_output=True, text=True, timeout=900)
     finally:
         if spinner is not None:
@@ -67,7 +69,8 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, e
     driver_report = report.get("stage_reports", {}).get("scara_driver: driver", {})
     frames = stages.get("frames", {})
     return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime, "sched_fifo": priority,
-            "executor": executor,
+            "executor": args.executor, "cpu_latency_us": cpu_latency,
+            "cpu_latency_in_force_us": report.get("cpu_latency_in_force_us"),
             "image_to_command_ms": report.get("latency_ms", {}),
             "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in driver_report.items()
                                            if k.startswith("image_to_command_age_ms_")},
@@ -85,11 +88,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/latency_breakdown"))
     parser.add_argument("--json", type=Path, default=Path("results/latency_breakdown.json"))
     parser.add_argument("--domain-id", type=int, default=77)
-    parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the last run's nodes")
+    parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the sched_fifo runs' nodes")
+    parser.add_argument("--executor", choices=("events", "single"), default="events", help="the nodes' executor")
+    parser.add_argument("--rounds", type=int, default=1, help="repeat the plan this many times, interleaved")
     args = parser.parse_args(argv)
-    plan = [(f"{mode}_{load}_{layout}{'_sched_fifo' if fifo else ''}_{executor}", load == "busy",
-             layout == "composed", mode == "realtime_320", args.priority if fifo else 0, executor)
-            for mode, load, layout, fifo, executor in PLAN]
+    plan = [(f"{mode}_{load}_{layout}{'_sched_fifo' if fifo else ''}{'' if latency is None else '_cpu_latency_0'}"
+             f"{f'_round_{k + 1}' if args.rounds > 1 else ''}", load == "busy", layout == "composed",
+             mode == "realtime_320", args.priority if fifo else 0, latency)
+            for k in range(args.rounds) for mode, load, layout, fifo in PLAN for latency in (None, 0)]
     results = [run(*entry, args, args.domain_id + k) for k, entry in enumerate(plan)]
     for result in results:
         latency = result["image_to_command_ms"]

@@ -53,8 +53,9 @@ from scara_driver_sim.scenario import PathSpec
 from target_predictor.estimators import ESTIMATORS
 
 GROUPS = ("static", "tracking", "verged", "pick")
-PICK_SCENARIOS = ("conveyor", "circular", "linear", "figure_eight", "random_walk", "round_part_circular",
-                  "round_part_linear", "round_part_figure_eight", "round_part_random_walk", "static_round_part")
+PICK_SCENARIOS = ("conveyor", "conveyor_arrival", "circular", "linear", "figure_eight", "random_walk",
+                  "round_part_circular", "round_part_linear", "round_part_figure_eight", "round_part_random_walk",
+                  "static_round_part")
 TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
 TRACKING_ESTIMATORS = ("ekf", "ca", "imm")
 CONVEYOR_PHASE_FRACTION = 0.3
@@ -132,7 +133,8 @@ def plan(args: argparse.Namespace) -> list[Trial]:
 
 def trial_folder(trial: Trial, out: Path) -> Path:
     """Where a trial's files go."""
-    return out / "runs" / trial.group / trial.label.replace(" ", "_").replace(",", "") / f"seed_{trial.seed}"
+    name = trial.label.replace(" ", "_").replace(",", "").replace("/", "_per_")
+    return out / "runs" / trial.group / name / f"seed_{trial.seed}"
 
 
 def run(trial: Trial, index: int, out: Path, domains: range, renderer: str) -> Trial:

@@ -193,8 +193,12 @@ class FeatureTrackerNode(Node):
         expected = frames * len(self.target.feature_names)
         values = dict(self._stats) | self.stage.values()
         level = "ok" if frames and self._stats["features_matched"] == expected else "warn"
-        message = (f"{self._stats['features_matched']}/{expected} features matched in {frames} frames" if frames
-                   else "waiting for rectified images")
+        if frames:
+            message = f"{self._stats['features_matched']}/{expected} features matched in {frames} frames"
+        elif self._stats["resent_pairs"]:
+            message = f"no new pair; {self._stats['resent_pairs']} resent pairs answered with the last features"
+        else:
+            message = "waiting for rectified images"
         self._diagnostics.publish(level, message, values)
         self._stats.clear()
 

@@ -9,7 +9,8 @@ zero command, then the driver, which stops the robot). Exit code 1 when a node d
 node that exits during start-up ends the launch at once), 2 on a bad profile.
 
 A node's ``cpus`` and ``realtime_priority`` (or ``--cpus`` / ``--realtime-priority`` for every node) pin it
-to cores and run it under ``SCHED_FIFO`` (:mod:`ibvs_common.scheduling`).
+to cores and run it under ``SCHED_FIFO``; a profile's ``cpu_latency_us`` (or ``--cpu-latency-us``) holds the
+kernel's CPU latency request at that many microseconds while the pipeline runs (:mod:`ibvs_common.scheduling`).
 
 A profile with ``composed: true`` (or ``--composed``) runs every node that its package registers as a
 component in one ``ibvs_composed`` process under one executor (:mod:`ibvs_bringup.composed`), with the same
@@ -40,7 +41,7 @@ import yaml
 from ibvs_common.paths import package_share
 from ibvs_common.processes import ManagedProcess, find_executable
 from ibvs_common.ros_env import ros_environment
-from ibvs_common.scheduling import Scheduling
+from ibvs_common.scheduling import CpuLatencyRequest, Scheduling
 from ibvs_core.errors import IbvsInputError
 
 
@@ -85,6 +86,7 @@ class Profile:
     use_sim_time: bool
     nodes: tuple[NodeSpec, ...] = field(default_factory=tuple)
     composed: bool = False
+    cpu_latency_us: int | None = None
 
 
 def with_recorder(profile: Profile, topics: Sequence[str], output: Path) -> Profile:
@@ -100,6 +102,15 @@ def with_scheduling(profile: Profile, scheduling: Scheduling) -> Profile:
     """The profile with every node on ``scheduling``'s cores and priority."""
     return dataclasses.replace(profile, nodes=tuple(dataclasses.replace(n, scheduling=scheduling)
                                                     for n in profile.nodes))
+
+
+def with_scheduling_arguments(profile: Profile, args: argparse.Namespace) -> Profile:
+    """The profile with the :func:`add_scheduling_arguments` options that were given."""
+    if args.realtime_priority or args.cpus:
+        profile = with_scheduling(profile, scheduling_of(args))
+    if args.cpu_latency_us is not None:
+        profile = dataclasses.replace(profile, cpu_latency_us=args.cpu_latency_us)
+    return profile
 
 
 def record_topics(value: str) -> list[str]:
@@ -136,9 +147,11 @@ def load_profile(name_or_path: str) -> Profile:
                                scheduling=Scheduling(tuple(int(c) for c in n.get("cpus", ())),
                                                      int(n.get("realtime_priority", 0))))
                       for n in data["nodes"])
+        latency = data.get("cpu_latency_us")
         return Profile(name=path.stem, description=str(data.get("description", "")),
                        use_sim_time=bool(data.get("use_sim_time", False)), nodes=nodes,
-                       composed=bool(data.get("composed", False)))
+                       composed=bool(data.get("composed", False)),
+                       cpu_latency_us=None if latency is None else int(latency))
     except FileNotFoundError as exc:
         raise ProfileError(f"profile {name_or_path!r} not found ({path})") from exc
     except (KeyError, TypeError, ValueError, yaml.YAMLError) as exc:
@@ -181,8 +194,11 @@ class Pipeline:
         self.profile, self.env, self.output = profile, env, output
         self.namespace = namespaced(namespace)
         self.processes: list[tuple[NodeSpec, ManagedProcess]] = []
+        self.cpu_latency: CpuLatencyRequest | None = None
 
     def __enter__(self) -> Pipeline:
+        if self.profile.cpu_latency_us is not None:
+            self.cpu_latency = CpuLatencyRequest(self.profile.cpu_latency_us).__enter__()
         try:
             for spec, command in self.commands():
                 self.processes.append((spec, ManagedProcess(spec.name, command, self.env, output=self.output,
@@ -232,6 +248,8 @@ class Pipeline:
             if was_running and code != 0:
                 unclean.append((spec.name, code))
         self.processes = []
+        if self.cpu_latency is not None:
+            self.cpu_latency.close()
         return unclean
 
 
@@ -270,10 +288,13 @@ def run(profile: Profile, duration: float | None, wait_timeout: float, env: dict
 
 
 def add_scheduling_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--realtime-priority`` and ``--cpus`` (every node; see :mod:`ibvs_common.scheduling`)."""
+    """``--realtime-priority``, ``--cpus`` (every node) and ``--cpu-latency-us`` (see :mod:`ibvs_common.scheduling`)."""
     parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
                         help="run every node under SCHED_FIFO at priority P (1-99; needs CAP_SYS_NICE)")
     parser.add_argument("--cpus", default="", metavar="LIST", help="pin every node to these cores, e.g. 1 or 0,1")
+    parser.add_argument("--cpu-latency-us", type=int, default=None, metavar="US",
+                        help="hold the kernel's CPU wake-up latency request at US microseconds while the pipeline "
+                             "runs (0: idle cores poll; /dev/cpu_dma_latency, needs root)")
 
 
 def scheduling_of(args: argparse.Namespace) -> Scheduling:
@@ -305,8 +326,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         profile = load_profile(args.profile)
         if args.composed:
             profile = dataclasses.replace(profile, composed=True)
-        if args.realtime_priority or args.cpus:
-            profile = with_scheduling(profile, scheduling_of(args))
+        profile = with_scheduling_arguments(profile, args)
         if args.record:
             profile = with_recorder(profile, record_topics(args.record),
                                     args.record_file or Path(time.strftime("recording_%Y%m%d_%H%M%S.mcap")))

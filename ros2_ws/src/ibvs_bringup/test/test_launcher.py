@@ -2,6 +2,7 @@
 a composed profile runs the pipeline in one process."""
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 import time
@@ -111,3 +112,25 @@ def test_profile_nodes_carry_their_cores_and_priority_into_the_composed_process(
     assert profile.composed and profile.nodes[0].scheduling == Scheduling((1,), 20)
     (composed, _), = Pipeline(profile, {}).commands()
     assert composed.scheduling == Scheduling((0, 1), 20)
+
+
+def test_a_cpu_latency_request_of_the_profile_or_the_command_line_is_held_while_the_pipeline_runs(tmp_path):
+    import argparse
+
+    from ibvs_bringup.launcher import Profile, add_scheduling_arguments, with_scheduling_arguments
+    from ibvs_common.scheduling import PM_QOS_CPU_LATENCY, cpu_latency_in_force
+
+    profile_file = tmp_path / "low_latency.yaml"
+    profile_file.write_text("description: low latency\nuse_sim_time: true\ncpu_latency_us: 0\nnodes: []\n")
+    assert load_profile(str(profile_file)).cpu_latency_us == 0
+    parser = argparse.ArgumentParser()
+    add_scheduling_arguments(parser)
+    plain = Profile("plain", "", True)
+    assert with_scheduling_arguments(plain, parser.parse_args([])).cpu_latency_us is None
+    assert with_scheduling_arguments(plain, parser.parse_args(["--cpu-latency-us", "5"])).cpu_latency_us == 5
+    if not os.access(PM_QOS_CPU_LATENCY, os.W_OK):
+        pytest.skip("no write access to /dev/cpu_dma_latency")
+    before = cpu_latency_in_force()
+    with Pipeline(load_profile(str(profile_file)), {}) as pipeline:
+        assert pipeline.cpu_latency.held and cpu_latency_in_force() == 0
+    assert cpu_latency_in_force() == before

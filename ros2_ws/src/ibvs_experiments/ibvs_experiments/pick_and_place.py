@@ -36,13 +36,12 @@ from ibvs_bringup.launcher import (
     Profile,
     add_scheduling_arguments,
     record_topics,
-    scheduling_of,
     with_recorder,
-    with_scheduling,
+    with_scheduling_arguments,
 )
 from ibvs_common.paths import package_share
 from ibvs_common.ros_env import ros_environment
-from ibvs_common.scheduling import SchedulingError
+from ibvs_common.scheduling import SchedulingError, cpu_latency_in_force
 from ibvs_common.stamps import stamp_key, stamp_to_seconds
 from ibvs_controller.setpoint import load_setpoint, save_setpoint
 from ibvs_core.files import write_atomically
@@ -370,7 +369,7 @@ def run_trial(args: argparse.Namespace) -> dict:
         **task_parameters}}}))
     env = ros_environment(domain_id=args.domain_id, log_dir=out / "ros_log")
     os.environ.update(env)
-    profile = with_scheduling(build_profile(args, scenario, controller_params), scheduling_of(args))
+    profile = with_scheduling_arguments(build_profile(args, scenario, controller_params), args)
     if args.record:
         profile = with_recorder(profile, record_topics(args.record), out / "recording.mcap")
     log = open(out / "nodes.log", "w")
@@ -381,7 +380,8 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "gain_setting": "adaptive" if args.gain is None else args.gain,
                     "latency_compensation": args.latency_compensation,
                     "time_mode": args.time_mode, "composed": args.composed,
-                    "realtime_priority": args.realtime_priority, "cpus": args.cpus, "success": False}
+                    "realtime_priority": args.realtime_priority, "cpus": args.cpus,
+                    "cpu_latency_us": args.cpu_latency_us, "success": False}
     started = time.monotonic()
     firmware = None
     if args.backend == "serial":
@@ -393,6 +393,8 @@ def run_trial(args: argparse.Namespace) -> dict:
                                                *(str(v) for v in load_scenario(scenario).robot_start)], env, output=log)
     with Pipeline(profile, env, output=log) as pipeline:
         from rclpy.signals import SignalHandlerOptions
+
+        report["cpu_latency_in_force_us"] = cpu_latency_in_force()
 
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node("ibvs_pick_place")
@@ -424,8 +426,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         raise RuntimeError("no features from the tracker, or no joint states from the driver")
     from std_srvs.srv import SetBool, Trigger
 
-    if reproducible(args) and args.estimator != "none" and not wait_until(node, lambda: predictor_tracks(monitor), 60.0):
-        raise RuntimeError("the target predictor does not track the first frame's features")
+    if reproducible(args) and args.estimator != "none" and not wait_until(node, lambda: predictor_ready(monitor), 60.0):
+        raise RuntimeError("the target predictor has not taken in the first frame")
     if reproducible(args):
         name, request = "/sim/start", Trigger.Request()
         client = node.create_client(Trigger, name)
@@ -438,7 +440,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     if not wait_until(node, future.done, 30.0) or not future.result().success:
         raise RuntimeError(f"{name} refused: {future.result().message if future.done() else 'no answer'}")
     if reproducible(args):
-        if not wait_until(node, lambda: monitor.time_of("SERVOING") is not None or bool(pipeline.dead()), 120.0):
+        enabled = lambda: monitor.time_of("SERVOING") is not None or monitor.time_of("LOST") is not None
+        if not wait_until(node, lambda: enabled() or bool(pipeline.dead()), 120.0):
             raise RuntimeError(f"the controller did not enable itself at {ENABLE_AT_S} s")
         enabled_at = ENABLE_AT_S
     else:
@@ -486,12 +489,13 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0 and placed)
 
 
-def predictor_tracks(monitor: Monitor) -> bool:
-    """The predictor's last status reports every feature tracked (it has the joint states and a first frame)."""
-    if not monitor.predictor_status:
-        return False
-    last = monitor.predictor_status[-1]
-    return int(last.get("features", 0)) > 0 and last.get("tracked") == last.get("features")
+def predictor_ready(monitor: Monitor) -> bool:
+    """The predictor's last status reports a frame taken in with its joint state and camera_info.
+
+    Its filters then start from the first frame in every run. A part that frame does not show (a moving part
+    whose drawn phase puts it out of view) is taken up when it comes into view: the controller waits in LOST.
+    """
+    return bool(monitor.predictor_status) and int(monitor.predictor_status[-1].get("frames", 0)) > 0
 
 
 def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path, enabled_at: float,

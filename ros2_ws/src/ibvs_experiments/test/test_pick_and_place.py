@@ -41,6 +41,17 @@ def test_a_moving_round_part_is_caught_on_the_conveyor_and_placed(ros_env, tmp_p
     assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
 
 
+def test_a_part_that_arrives_from_out_of_view_is_waited_for_then_caught(ros_env, tmp_path):
+    """conveyor_arrival: the first frame shows no part; the run starts anyway, the controller waits in LOST (a
+    zero command) until the part is in view, then servoes, grips it while following and places it."""
+    report = run_runner(ros_env, tmp_path, "--scenario", "conveyor_arrival", "--estimator", "ekf", "--small",
+                        "--renderer", "tiny", "--timeout", "40", "--wall-timeout", "400")
+    assert report["success"] and report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
+    states = report["states"]
+    assert states.index("LOST") < states.index("SERVOING") < states.index("CONVERGED")
+    assert report["convergence_time_s"] > 1.0 and report["grasp_misalignment_mm"] < 2.0
+
+
 @pytest.mark.parametrize("firmware, banner", [("emulator", "firmware emulator:"), ("avr", "firmware sim:")])
 def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware(ros_env, tmp_path, firmware, banner):
     """Hardware in the loop: controller -> serial driver -> pty -> the Python firmware emulator, or the reference
