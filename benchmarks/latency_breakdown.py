@@ -39,13 +39,17 @@ from ibvs_experiments.trial_metrics import json_ready
 
 SPIN = "while True: pass"
 PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "composed", False),
-        ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "composed", False),
+        ("lockstep_640", "idle", "composed_pipeline", False),
+        ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "composed_pipeline", False),
         ("realtime_320", "busy", "separate", False), ("realtime_320", "busy", "separate", True)]
 """(mode, load, layout, SCHED_FIFO) of each pair of runs: without and with the CPU latency request, one after
-the other."""
+the other. Layouts: ``separate`` processes, ``composed`` (every node in one process, the simulator too; no
+loop in realtime, where its physics holds the interpreter lock) and ``composed_pipeline`` (the driver in its
+own process)."""
+LAYOUT_ARGUMENTS = {"separate": [], "composed": ["--composed"], "composed_pipeline": ["--composed", "pipeline"]}
 
 
-def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, cpu_latency: int | None,
+def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_latency: int | None,
         args: argparse.Namespace, domain_id: int) -> dict:
     """One tracking trial; its latency figures."""
     out = args.out / label
@@ -57,7 +61,7 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, c
     try:
         subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
                         "circular", "--estimator", "ca", "--renderer", "tiny", *mode, "--out", str(out)] +
-                       (["--composed"] if composed else []) + ["--realtime-priority", str(priority)] +
+                       LAYOUT_ARGUMENTS[layout] + ["--realtime-priority", str(priority)] +
                        ([] if cpu_latency is None else ["--cpu-latency-us", str(cpu_latency)]), env=env,
                        capture_output=True, text=True, timeout=900)
     finally:
@@ -68,7 +72,7 @@ def run(label: str, busy: bool, composed: bool, realtime: bool, priority: int, c
     stages = report.get("stage_latency_ms", {})
     driver_report = report.get("stage_reports", {}).get("scara_driver: driver", {})
     frames = stages.get("frames", {})
-    return {"label": label, "busy_core": busy, "composed": composed, "realtime": realtime, "sched_fifo": priority,
+    return {"label": label, "busy_core": busy, "layout": layout, "realtime": realtime, "sched_fifo": priority,
             "executor": args.executor, "cpu_latency_us": cpu_latency,
             "cpu_latency_in_force_us": report.get("cpu_latency_in_force_us"),
             "image_to_command_ms": report.get("latency_ms", {}),
@@ -93,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=1, help="repeat the plan this many times, interleaved")
     args = parser.parse_args(argv)
     plan = [(f"{mode}_{load}_{layout}{'_sched_fifo' if fifo else ''}{'' if latency is None else '_cpu_latency_0'}"
-             f"{f'_round_{k + 1}' if args.rounds > 1 else ''}", load == "busy", layout == "composed",
+             f"{f'_round_{k + 1}' if args.rounds > 1 else ''}", load == "busy", layout,
              mode == "realtime_320", args.priority if fifo else 0, latency)
             for k in range(args.rounds) for mode, load, layout, fifo in PLAN for latency in (None, 0)]
     results = [run(*entry, args, args.domain_id + k) for k, entry in enumerate(plan)]

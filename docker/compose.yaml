@@ -18,6 +18,7 @@ services:
       - /dev/video0:/dev/video0     # left camera (stereo_camera usb_left_device)
       - /dev/video2:/dev/video2     # right camera (usb_right_device)
       - /dev/ttyUSB0:/dev/ttyUSB0   # robot controller (scara_driver port)
+      - /dev/cpu_dma_latency:/dev/cpu_dma_latency   # lets ibvs_launch --cpu-latency-us 0 keep idle cores polling
     volumes:
       - ../calib:/opt/stereo_ibvs/calib:ro          # stereo_calibrate output (left/right/extrinsics.yaml)
       - ../setpoints:/opt/stereo_ibvs/setpoints     # taught set-points

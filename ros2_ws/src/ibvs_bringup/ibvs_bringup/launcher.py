@@ -14,7 +14,7 @@ kernel's CPU latency request at that many microseconds while the pipeline runs (
 
 A profile with ``composed: true`` (or ``--composed``) runs every node that its package registers as a
 component in one ``ibvs_composed`` process under one executor (:mod:`ibvs_bringup.composed`), with the same
-names, topics and parameters; other nodes (tools) keep their own processes.
+names, topics and parameters; other nodes (tools), and those with ``compose: false``, keep their own processes.
 
 ``--namespace cell1`` pushes every node into ``/cell1``: their relative topics and services follow
 (``/cell1/features/stereo``, ``/cell1/joint_states``), ``/diagnostics`` stays global (its statuses carry
@@ -60,6 +60,9 @@ class NodeSpec:
     stop_rank: int = 2
     arguments: tuple[str, ...] = ()
     scheduling: Scheduling = Scheduling()
+    compose: bool = True
+    """False: the node keeps its own process in a composed profile (e.g. the simulator, whose physics would
+    hold the composed process's interpreter lock)."""
 
     def command(self, use_sim_time: bool, namespace: str = "") -> list[str]:
         """Command line: the executable and its :meth:`ros_arguments`."""
@@ -145,7 +148,8 @@ def load_profile(name_or_path: str) -> Profile:
                                parameters=tuple(n.get("parameters", ())), stop_rank=int(n.get("stop_rank", 2)),
                                arguments=tuple(str(a) for a in n.get("arguments", ())),
                                scheduling=Scheduling(tuple(int(c) for c in n.get("cpus", ())),
-                                                     int(n.get("realtime_priority", 0))))
+                                                     int(n.get("realtime_priority", 0))),
+                               compose=bool(n.get("compose", True)))
                       for n in data["nodes"])
         latency = data.get("cpu_latency_us")
         return Profile(name=path.stem, description=str(data.get("description", "")),
@@ -215,7 +219,8 @@ class Pipeline:
 
         sim_time, namespace = self.profile.use_sim_time, self.namespace
         composable = registered_components() if self.profile.composed else {}
-        members = sorted((s for s in self.profile.nodes if s.executable in composable), key=lambda s: s.stop_rank)
+        members = sorted((s for s in self.profile.nodes if s.executable in composable and s.compose),
+                         key=lambda s: s.stop_rank)
         commands = [(spec, spec.command(sim_time, namespace)) for spec in self.profile.nodes if spec not in members]
         if members:
             nodes = [[spec.executable, spec.ros_arguments(sim_time, namespace)] for spec in members]

@@ -19,6 +19,7 @@ feed-forward of Eq. 30 (``--no-feedforward`` keeps it off); ``--integral-gain`` 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import signal
@@ -127,7 +128,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                    use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
                  tuple(controller)),
-        *driver_nodes(args, scenario),
+        *(dataclasses.replace(spec, compose=args.composed != "pipeline") for spec in driver_nodes(args, scenario)),
         NodeSpec("stereo_camera", "stereo_camera", "stereo_camera_node", ("stereo_camera:config/stereo_camera.yaml",), 2,
                  camera + fault_remaps(args)),
         *fault_nodes(args),
@@ -136,7 +137,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
-                                                                   *lookahead, *predictor))), composed=args.composed)
+                                                                   *lookahead, *predictor))),
+                   composed=args.composed is not None)
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
@@ -615,7 +617,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--fault-start", type=float, default=3.0, help="image time at which the faults start (s)")
     parser.add_argument("--fault-duration", type=float, default=2.0, help="how long they last (s; < 0: to the end)")
     parser.add_argument("--domain-id", type=int, default=None)
-    parser.add_argument("--composed", action="store_true", help="the pipeline's nodes in one process (ibvs_composed)")
+    parser.add_argument("--composed", nargs="?", const="all", choices=("all", "pipeline"), default=None,
+                        help="the nodes in one process (ibvs_composed): all of them, or the pipeline's without the "
+                             "driver, which keeps its own process (the simulator's physics holds the GIL)")
     add_scheduling_arguments(parser)
     parser.add_argument("--record", default=None, metavar="TOPICS",
                         help="record to OUT/recording.mcap: 'default' or comma-separated topics")
