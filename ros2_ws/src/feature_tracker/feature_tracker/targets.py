@@ -12,6 +12,7 @@ Each model has ``feature_names`` (the order of the published features, matching 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -27,6 +28,15 @@ class TargetConfigError(IbvsInputError):
 
 EDGE_SAMPLES = 24
 EDGE_STEP = 0.25
+EDGE_FRACTIONS = np.linspace(0.15, 0.85, EDGE_SAMPLES)
+NEXT_CORNER = [1, 2, 3, 0]
+PREVIOUS_CORNER = [3, 0, 1, 2]
+
+
+@functools.lru_cache(maxsize=8)
+def _edge_offsets(reach: float) -> np.ndarray:
+    """Sample offsets along an edge's normal, -reach..reach in EDGE_STEP (px)."""
+    return np.arange(-reach, reach + EDGE_STEP / 2, EDGE_STEP)
 
 
 def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.0) -> np.ndarray:
@@ -37,37 +47,40 @@ def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.
     step, parabola-interpolated, at 24 points per edge, in one ``remap``) and intersected are not.
     Returns the input corners where an edge cannot be measured.
     """
-    starts, ends = corners, np.roll(corners, -1, axis=0)
-    directions = (ends - starts) / np.linalg.norm(ends - starts, axis=1, keepdims=True)
-    normals = np.column_stack([-directions[:, 1], directions[:, 0]])
-    fractions = np.linspace(0.15, 0.85, EDGE_SAMPLES)
-    offsets = np.arange(-reach, reach + EDGE_STEP / 2, EDGE_STEP)
-    bases = starts[:, None, :] + fractions[None, :, None] * (ends - starts)[:, None, :]
-    samples = bases[:, :, None, :] + offsets[None, None, :, None] * normals[:, None, None, :]
-    flat = samples.reshape(-1, 2).astype(np.float32)
-    profiles = cv2.remap(grey.astype(np.float32), flat[:, 0].reshape(1, -1), flat[:, 1].reshape(1, -1),
+    starts, ends = corners, corners[NEXT_CORNER]
+    spans = ends - starts
+    directions = spans / np.sqrt(np.einsum("ij,ij->i", spans, spans))[:, None]
+    normals = np.empty_like(directions)
+    normals[:, 0], normals[:, 1] = -directions[:, 1], directions[:, 0]
+    offsets = _edge_offsets(reach)
+    bases = starts[:, None, :] + EDGE_FRACTIONS[None, :, None] * spans[:, None, :]
+    samples = (bases[:, :, None, :] + offsets[None, None, :, None] * normals[:, None, None, :]).astype(np.float32)
+    profiles = cv2.remap(grey.astype(np.float32), samples[..., 0].reshape(1, -1), samples[..., 1].reshape(1, -1),
                          cv2.INTER_LINEAR).reshape(4, EDGE_SAMPLES, offsets.size)
-    gradient = np.abs(np.gradient(profiles, axis=2))
+    gradient = np.empty_like(profiles)
+    gradient[..., 1:-1] = (profiles[..., 2:] - profiles[..., :-2]) / 2.0
+    gradient[..., 0], gradient[..., -1] = profiles[..., 1] - profiles[..., 0], profiles[..., -1] - profiles[..., -2]
+    np.abs(gradient, out=gradient)
     peak = np.clip(np.argmax(gradient, axis=2), 1, offsets.size - 2)
-    left, centre, right = (np.take_along_axis(gradient, (peak + k)[..., None], axis=2)[..., 0] for k in (-1, 0, 1))
+    rows, columns = np.indices(peak.shape)
+    left, centre, right = (gradient[rows, columns, peak + k] for k in (-1, 0, 1))
     curvature = left - 2.0 * centre + right
     shift = np.where(curvature != 0.0, 0.5 * (left - right) / np.where(curvature != 0.0, curvature, 1.0), 0.0)
     usable = (centre >= 8.0) & (np.abs(shift) <= 1.0)
     positions = bases + ((offsets[peak] + shift * EDGE_STEP)[..., None]) * normals[:, None, :]
-    lines = []
+    points, directions = np.empty((4, 2)), np.empty((4, 2))
     for edge in range(4):
-        points = positions[edge][usable[edge]]
-        if len(points) < 8:
+        edge_points = positions[edge][usable[edge]]
+        if len(edge_points) < 8:
             return corners
-        vx, vy, x0, y0 = cv2.fitLine(points.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
-        lines.append((np.array([x0, y0]), np.array([vx, vy])))
-    refined = np.empty_like(corners)
-    for i in range(4):
-        (p1, d1), (p2, d2) = lines[(i - 1) % 4], lines[i]
-        system = np.column_stack([d1, -d2])
-        if abs(np.linalg.det(system)) < 1e-9:
-            return corners
-        refined[i] = p1 + np.linalg.solve(system, p2 - p1)[0] * d1
+        vx, vy, x0, y0 = cv2.fitLine(edge_points.astype(np.float32), cv2.DIST_HUBER, 0, 0.01, 0.01).ravel()
+        points[edge], directions[edge] = (x0, y0), (vx, vy)
+    p1, d1, p2, d2 = points[PREVIOUS_CORNER], directions[PREVIOUS_CORNER], points, directions
+    denominator = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    if np.abs(denominator).min() < 1e-9:
+        return corners
+    between = p2 - p1
+    refined = p1 + ((between[:, 0] * d2[:, 1] - between[:, 1] * d2[:, 0]) / denominator)[:, None] * d1
     if np.abs(refined - corners).max() > reach:
         return corners
     return refined

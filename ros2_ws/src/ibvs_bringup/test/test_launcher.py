@@ -51,6 +51,16 @@ def test_a_composed_profile_is_one_process_of_the_components_in_stop_order_and_t
     controller_arguments = nodes[0][1]
     assert controller_arguments[:3] == ["--ros-args", "-r", "__node:=ibvs_controller"]
     assert "__ns:=/cell1" in controller_arguments and "feedforward:=true" in controller_arguments
+    driver_alone = dataclasses.replace(profile, nodes=tuple(
+        dataclasses.replace(spec, compose=spec.name != "scara_driver") for spec in profile.nodes))
+    commands = Pipeline(driver_alone, {}).commands()
+    assert [spec.name for spec, _ in commands] == ["composed", "scara_driver", "ibvs_recorder"]
+    assert "scara_driver_node" not in [executable for executable, _ in parse_nodes(commands[0][1][1])]
+    profile_file = tmp_path / "driver_alone.yaml"
+    profile_file.write_text("description: d\nuse_sim_time: true\ncomposed: true\nnodes:\n"
+                            "  - {name: scara_driver, package: scara_driver_sim, executable: scara_driver_node,"
+                            " compose: false}\n")
+    assert not load_profile(str(profile_file)).nodes[0].compose
     separate = Pipeline(load_profile("sim_moving"), {}).commands()
     assert [spec.name for spec, _ in separate] == [spec.name for spec in load_profile("sim_moving").nodes]
     with pytest.raises(CompositionError):
