@@ -23,7 +23,7 @@ import numpy as np
 from ibvs_core.features import StereoFeatures, TargetPrediction
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import invert_transform
-from target_predictor.estimators import EstimatorSettings, Update, make_estimator
+from target_predictor.estimators import EstimatorSettings, InteractingMultipleModel, Update, make_estimator
 
 HEIGHT_SMOOTHING = 0.1
 
@@ -80,6 +80,14 @@ class TableTracker:
     def rejected_count(self) -> int:
         """Measurements gated out since the last reconfiguration."""
         return sum(track.rejected for track in self._tracks)
+
+    @property
+    def manoeuvre_probability(self) -> float | None:
+        """The IMM's probability of its manoeuvre model, mean over the started tracks (None for the other
+        estimators, or before a measurement)."""
+        values = [track.mode_probabilities[1] for track in self._tracks
+                  if isinstance(track, InteractingMultipleModel) and track.initialized]
+        return float(np.mean(values)) if values else None
 
     def update(self, t: float, features: StereoFeatures, base_t_camera: np.ndarray) -> FrameReport:
         """Fold in the matched features of the frame stamped ``t`` seen from camera pose ``base_t_camera``."""

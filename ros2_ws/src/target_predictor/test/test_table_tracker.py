@@ -113,6 +113,18 @@ def test_outliers_are_gated_out():
     assert report.rejected == 4 and report.mean_nis > 11.62 and tracker.rejected_count == 4
 
 
+def test_the_imm_reports_its_manoeuvre_probability_and_the_other_estimators_none():
+    assert run("ekf", speed=0.02, seconds=0.5)[0].manoeuvre_probability is None
+    assert TableTracker("imm", 4).manoeuvre_probability is None
+    steady, t = run("imm", speed=0.02, seconds=2.0)
+    calm = steady.manoeuvre_probability
+    for k in range(1, 10):
+        pose = camera_pose(joints(t + k * PERIOD))
+        jolted = part_corners(t + k * PERIOD, 0.02) + [0.5 * 0.4 * (k * PERIOD) ** 2, 0.0, 0.0]
+        steady.update(t + k * PERIOD, observe(jolted, pose), pose)
+    assert 0.0 < calm < 0.5 < steady.manoeuvre_probability <= 1.0
+
+
 def test_joint_history_interpolates_and_extrapolates_a_little():
     history = JointHistory(horizon=1.0, max_extrapolation=0.1)
     assert history.at(0.0) is None
