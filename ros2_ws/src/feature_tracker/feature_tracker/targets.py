@@ -31,6 +31,7 @@ EDGE_STEP = 0.25
 EDGE_FRACTIONS = np.linspace(0.15, 0.85, EDGE_SAMPLES)
 NEXT_CORNER = [1, 2, 3, 0]
 PREVIOUS_CORNER = [3, 0, 1, 2]
+EDGE_INDEX, SAMPLE_INDEX = np.indices((4, EDGE_SAMPLES))
 
 
 @functools.lru_cache(maxsize=8)
@@ -62,8 +63,7 @@ def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.
     gradient[..., 0], gradient[..., -1] = profiles[..., 1] - profiles[..., 0], profiles[..., -1] - profiles[..., -2]
     np.abs(gradient, out=gradient)
     peak = np.clip(np.argmax(gradient, axis=2), 1, offsets.size - 2)
-    rows, columns = np.indices(peak.shape)
-    left, centre, right = (gradient[rows, columns, peak + k] for k in (-1, 0, 1))
+    left, centre, right = (gradient[EDGE_INDEX, SAMPLE_INDEX, peak + k] for k in (-1, 0, 1))
     curvature = left - 2.0 * centre + right
     shift = np.where(curvature != 0.0, 0.5 * (left - right) / np.where(curvature != 0.0, curvature, 1.0), 0.0)
     usable = (centre >= 8.0) & (np.abs(shift) <= 1.0)

@@ -186,8 +186,9 @@ class TargetPredictorNode(Node):
             self.counters["rejected_outliers"] += report.rejected
             self.last_frame = {"mean_nis": report.mean_nis, "mean_innovation_mm": 1e3 * report.mean_innovation,
                                "tracked": int(prediction.tracked.sum())}
-            if self.tracker.manoeuvre_probability is not None:
-                self.last_frame["manoeuvre_probability"] = self.tracker.manoeuvre_probability
+            manoeuvre = self.tracker.manoeuvre_probability
+            if manoeuvre is not None:
+                self.last_frame["manoeuvre_probability"] = manoeuvre
 
     def _report(self) -> None:
         tracker = self.tracker
