@@ -3,7 +3,8 @@
 Prints the figures and writes them as JSON (default results/simulator.json). The real-time factor is
 simulated seconds per wall second with two cameras rendered at 30 Hz and physics at 240 Hz, in-process;
 lockstep throughput is the same through the ROS graph: the driver node in lockstep mode and an
-answering node that replies to every frame (images crossing processes over DDS).
+answering node that replies to every frame (images crossing processes over DDS). Each with the pair
+rendered by one process and with the right camera rendered by a second one (``parallel_render``).
 """
 from __future__ import annotations
 
@@ -26,9 +27,9 @@ SIZES = {"640x480": CameraSpec(), "320x240": CameraSpec(width=320, height=240, f
                                                         cy=120.5)}
 
 
-def in_process(renderer: str, camera: CameraSpec, sim_seconds: float) -> dict[str, float]:
+def in_process(renderer: str, camera: CameraSpec, sim_seconds: float, parallel: bool) -> dict[str, float]:
     """Physics step and render times, and the real-time factor, without ROS."""
-    world = SimWorld(dataclasses.replace(Scenario(), camera=camera), renderer=renderer)
+    world = SimWorld(dataclasses.replace(Scenario(), camera=camera), renderer=renderer, parallel_render=parallel)
     try:
         command = np.array([0.05, -0.05, 0.0, 0.1])
         steps = np.empty(240)
@@ -54,7 +55,7 @@ def in_process(renderer: str, camera: CameraSpec, sim_seconds: float) -> dict[st
             "real_time_factor": frames / camera.fps / wall}
 
 
-def lockstep_throughput(renderer: str, camera: CameraSpec, wall_seconds: float) -> dict[str, float]:
+def lockstep_throughput(renderer: str, camera: CameraSpec, wall_seconds: float, parallel: bool) -> dict[str, float]:
     """Sim seconds per wall second of the driver node in lockstep, answered by a node in this process."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
@@ -71,7 +72,8 @@ def lockstep_throughput(renderer: str, camera: CameraSpec, wall_seconds: float) 
         os.environ.update(env)
         driver = ManagedProcess("driver", [find_executable("scara_driver_sim", "scara_driver_node"), "--ros-args",
                                            "-p", f"scenario_file:={scenario}", "-p", f"renderer:={renderer}",
-                                           "-p", "time_mode:=lockstep"], env)
+                                           "-p", "time_mode:=lockstep", "-p",
+                                           f"parallel_render:={str(parallel).lower()}"], env)
         rclpy.init()
         node = rclpy.create_node("lockstep_bench")
         frames: list[float] = []
@@ -108,14 +110,16 @@ def main() -> int:
     args = parser.parse_args()
     renderers = ["tiny"] + (["egl"] if egl_available() else [])
     report: dict[str, dict] = {}
-    print("renderer  size     physics step  render (pair)  real-time factor  lockstep sim s / wall s")
+    print("renderer  size     pair rendered by  physics step  render (pair)  real-time factor  lockstep sim s / wall s")
     for renderer in renderers:
         for size, camera in SIZES.items():
-            figures = in_process(renderer, camera, args.sim_seconds)
-            figures |= lockstep_throughput(renderer, camera, args.lockstep_seconds)
-            report[f"{renderer}_{size}"] = figures
-            print(f"{renderer:8s}  {size:7s}  {figures['physics_step_us']:9.0f} us  {figures['render_pair_ms']:10.1f} ms"
-                  f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}", flush=True)
+            for parallel in (False, True):
+                figures = in_process(renderer, camera, args.sim_seconds, parallel)
+                figures |= lockstep_throughput(renderer, camera, args.lockstep_seconds, parallel)
+                report[f"{renderer}_{size}{'_parallel' if parallel else ''}"] = figures
+                print(f"{renderer:8s}  {size:7s}  {'two processes' if parallel else 'one process':16s}  "
+                      f"{figures['physics_step_us']:9.0f} us  {figures['render_pair_ms']:10.1f} ms"
+                      f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}", flush=True)
     write_atomically(args.json, json.dumps(report, indent=2))
     print(f"written {args.json}")
     return 0

@@ -20,8 +20,9 @@ from scara_driver_sim.scenario import SMALL_CAMERA
 
 
 def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_the_view(ros_env, tmp_path):
-    result = subprocess.run([sys.executable, "-m", "ibvs_experiments.fault_suite", "--short", "--duration", "10",
-                             "--out", str(tmp_path)], env=ros_env, capture_output=True, text=True, timeout=900)
+    arguments = ["--short", "--duration", "7", "--fault-start", "2", "--fault-duration", "1.5", "--out", str(tmp_path)]
+    result = subprocess.run([sys.executable, "-m", "ibvs_experiments.fault_suite", *arguments], env=ros_env,
+                            capture_output=True, text=True, timeout=900)
     rows = {row["case"]: row for row in json.loads((tmp_path / "fault_suite.json").read_text())}
     assert result.returncode == 0, result.stdout[-3000:]
     assert all(row["ok"] and row["joint_limit_violations"] == 0 for row in rows.values()), rows

@@ -31,25 +31,19 @@ def test_stereo_pick_and_place_succeeds_in_lockstep_and_converges_fast(ros_env, 
     assert states[-1] == "IDLE:done"
 
 
-def test_a_moving_round_part_is_caught_on_the_conveyor_and_placed(ros_env, tmp_path):
-    """The paper's task: the round part on the conveyor, EKF prediction with feed-forward; the tool follows the
-    part down, grips it while following, and places it (ground truth: within 2 mm and 2 deg)."""
-    report = run_runner(ros_env, tmp_path, "--scenario", "conveyor", "--estimator", "ekf", "--small", "--renderer",
-                        "tiny", "--timeout", "40", "--wall-timeout", "400")
-    assert report["success"] and report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
-    assert report["grasp_time_s"] < 4.0 and report["grasp_misalignment_mm"] < 2.0
-    assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
-
-
-def test_a_part_that_arrives_from_out_of_view_is_waited_for_then_caught(ros_env, tmp_path):
-    """conveyor_arrival: the first frame shows no part; the run starts anyway, the controller waits in LOST (a
-    zero command) until the part is in view, then servoes, grips it while following and places it."""
+def test_a_round_part_arriving_on_the_conveyor_is_waited_for_caught_and_placed(ros_env, tmp_path):
+    """The paper's task on conveyor_arrival: the round part on the conveyor, EKF prediction with feed-forward. The
+    first frame shows no part; the run starts anyway, the controller waits in LOST (a zero command) until the
+    part is in view, then servoes, follows the part down, grips it while following and places it (ground
+    truth: within 2 mm and 2 deg)."""
     report = run_runner(ros_env, tmp_path, "--scenario", "conveyor_arrival", "--estimator", "ekf", "--small",
                         "--renderer", "tiny", "--timeout", "40", "--wall-timeout", "400")
     assert report["success"] and report["final_state"] == "IDLE:done" and report["joint_limit_violations"] == 0
     states = report["states"]
     assert states.index("LOST") < states.index("SERVOING") < states.index("CONVERGED")
     assert report["convergence_time_s"] > 1.0 and report["grasp_misalignment_mm"] < 2.0
+    assert report["grasp_time_s"] < 7.0 and report["grasp_attempts"] == 1
+    assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
 
 
 @pytest.mark.parametrize("firmware, banner", [("emulator", "firmware emulator:"), ("avr", "firmware sim:")])

@@ -86,6 +86,9 @@ class ScaraDriverNode(DriverCommands, Node):
                                  choices=("realtime", "lockstep"), read_only=True)
         renderer = declare(self, "renderer", "auto", "PyBullet renderer", choices=("auto", "tiny", "egl"),
                            read_only=True)
+        parallel_render = declare(self, "parallel_render", True, "TinyRenderer: render the right camera in a "
+                                  "second process while this one renders the left (the same images, sooner)",
+                                  read_only=True)
         physics_rate = declare(self, "physics_rate", 240.0, "physics steps per second (Hz)", minimum=60.0,
                                maximum=2000.0, read_only=True)
         self.joint_state_period = 1.0 / declare(self, "joint_state_rate", 100.0, "joint state rate (Hz)",
@@ -129,7 +132,8 @@ class ScaraDriverNode(DriverCommands, Node):
         self.create_timer(0.5, self._report, clock=self._steady)
         self._running.set()
         self._world_ready: queue.Queue[SimWorld | BaseException] = queue.Queue(maxsize=1)
-        self._thread = threading.Thread(target=self._run_world, args=(renderer, physics_rate), name="scara_sim",
+        self._thread = threading.Thread(target=self._run_world, args=(renderer, physics_rate, parallel_render),
+                                        name="scara_sim",
                                         daemon=True)
         self._thread.start()
         world = self._world_ready.get()
@@ -224,10 +228,11 @@ class ScaraDriverNode(DriverCommands, Node):
             except Exception as exc:  # the caller's service reports it; the sim goes on
                 reply.put(exc)
 
-    def _run_world(self, renderer: str, physics_rate: float) -> None:
+    def _run_world(self, renderer: str, physics_rate: float, parallel_render: bool) -> None:
         """The simulation thread: every PyBullet call happens here (EGL contexts are per thread)."""
         try:
-            world = SimWorld(self.scenario, renderer=renderer, physics_rate=physics_rate, kinematics=self.kinematics)
+            world = SimWorld(self.scenario, renderer=renderer, physics_rate=physics_rate, kinematics=self.kinematics,
+                             parallel_render=parallel_render and self.publish_images)
         except BaseException as exc:  # reported to the constructor, which raises it
             self._world_ready.put(exc)
             return

@@ -19,6 +19,7 @@ from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, quaternion_from_matrix, rot_z
 from scara_description.urdf import scara_urdf
+from scara_driver_sim.render_worker import RenderWorker, SceneState
 from scara_driver_sim.rendering import LensDistortion, add_noise, opengl_projection_matrix, opengl_view_matrix
 from scara_driver_sim.scenario import PartTrajectory, Scenario
 
@@ -94,7 +95,10 @@ class SimWorld:
     """One PyBullet DIRECT client holding the scene of a scenario."""
 
     def __init__(self, scenario: Scenario, renderer: str = "auto", physics_rate: float = 240.0,
-                 kinematics: ScaraKinematics | None = None) -> None:
+                 kinematics: ScaraKinematics | None = None, parallel_render: bool = False) -> None:
+        """``parallel_render``: with TinyRenderer, the right camera is rendered by a second process
+        (:mod:`render_worker`) while this one renders the left; the images are the same. EGL (Mesa's llvmpipe
+        here) already renders with every core, and keeps to one process."""
         import pybullet
 
         self._pb = pybullet
@@ -127,6 +131,13 @@ class SimWorld:
         self._released = False
         self.time = 0.0
         self.reset()
+        self._render_worker: RenderWorker | None = None
+        if parallel_render and self.renderer == "tiny":
+            try:
+                self._render_worker = RenderWorker(scenario, self.renderer, self.kinematics)
+            except RuntimeError:
+                self.close()
+                raise
 
     def _call(self, name: str, *args, **kwargs):
         return getattr(self._pb, name)(*args, physicsClientId=self.client, **kwargs)
@@ -274,16 +285,38 @@ class SimWorld:
         pose = self.part_pose()
         return part_features(self.scenario.part).points @ pose[:3, :3].T + pose[:3, 3]
 
+    def render_view(self, view_matrix: list[float]) -> np.ndarray:
+        """The ideal pinhole RGB image (HxWx3 uint8, no distortion, no noise) of one camera's view matrix."""
+        renderer = self._pb.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else self._pb.ER_TINY_RENDERER
+        _, _, rgba, _, _ = self._call("getCameraImage", self.camera.width, self.camera.height, view_matrix,
+                                      self._projection, renderer=renderer, flags=self._pb.ER_NO_SEGMENTATION_MASK,
+                                      shadow=0)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width, 4)[:, :, :3]
+        return np.ascontiguousarray(rgb)
+
+    def scene_state(self, view_matrix: list[float]) -> SceneState:
+        """What moves in the scene now, and a camera's view: for a render worker to show the same."""
+        joints = tuple(float(s[0]) for s in self._call("getJointStates", self.robot_id, self.joint_indices))
+        position, orientation = self._call("getBasePositionAndOrientation", self.part_id)
+        return SceneState(joints, tuple(position), tuple(orientation), tuple(view_matrix))
+
+    def show(self, state: SceneState) -> None:
+        """Put what moves where ``state`` says (a render worker's scene follows the world's)."""
+        for index, value in zip(self.joint_indices, state.joints):
+            self._call("resetJointState", self.robot_id, index, value, 0.0)
+        self._call("resetBasePositionAndOrientation", self.part_id, state.part_position, state.part_orientation)
+
     def render(self, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Left and right RGB images (HxWx3 uint8) through the rig's pinhole cameras."""
+        left_view, right_view = (opengl_view_matrix(pose) for pose in self.camera_poses())
+        if self._render_worker is not None:
+            self._render_worker.start(self.scene_state(right_view))
+            raw = [self.render_view(left_view), self._render_worker.result()]
+        else:
+            raw = [self.render_view(left_view), self.render_view(right_view)]
         images = []
-        renderer = self._pb.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else self._pb.ER_TINY_RENDERER
-        for pose in self.camera_poses():
-            _, _, rgba, _, _ = self._call("getCameraImage", self.camera.width, self.camera.height,
-                                          opengl_view_matrix(pose), self._projection, renderer=renderer,
-                                          flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
-            rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width, 4)[:, :, :3]
-            image = self._distortion.apply(np.ascontiguousarray(rgb))
+        for rgb in raw:
+            image = self._distortion.apply(rgb)
             images.append(add_noise(image, self.scenario.camera.noise_std, rng) if rng is not None else image)
         return images[0], images[1]
 
@@ -313,7 +346,10 @@ class SimWorld:
         return self._grasp is not None
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
+        """Disconnect the PyBullet client (and end the render worker)."""
+        if self._render_worker is not None:
+            self._render_worker.close()
+            self._render_worker = None
         if self._pb.isConnected(self.client):
             self._pb.disconnect(self.client)
         self._urdf_dir.cleanup()

@@ -7,7 +7,7 @@ import pytest
 
 from scara_description.transforms import invert_transform
 from scara_description.urdf import TOOL_LENGTH
-from scara_driver_sim.scenario import CameraSpec, Scenario
+from scara_driver_sim.scenario import CameraSpec, PathSpec, Scenario
 from scara_driver_sim.world import SimWorld, egl_available, part_features
 
 RENDERERS = ["tiny"] + (["egl"] if egl_available() else [])
@@ -149,3 +149,28 @@ def test_same_commands_give_bit_identical_runs():
     (q_a, image_a), (q_b, image_b) = run(), run()
     np.testing.assert_array_equal(q_a, q_b)
     np.testing.assert_array_equal(image_a, image_b)
+
+
+def test_the_right_camera_rendered_by_a_second_process_gives_the_same_images_and_the_worker_ends():
+    """Distortion and noise too (the worker answers the raw image; the world adds them in one process's order),
+    with the robot and the part moving (their poses must follow to the worker)."""
+    path = PathSpec(type="circular", speed=0.05, radius=0.02, centre=(0.25, 0.223))
+    camera = CameraSpec(width=160, height=120, fx=155.5, fy=155.5, cx=80.0, cy=60.0, noise_std=2.0,
+                        distortion=(-0.05, 0.01, 0.0, 0.0, 0.0))
+    scenario = dataclasses.replace(ROUND, path=path, camera=camera)
+    one, two = SimWorld(scenario, renderer="tiny"), SimWorld(scenario, renderer="tiny", parallel_render=True)
+    worker = two._render_worker._process
+    try:
+        for k in range(12):
+            command = np.array([0.2 * np.sin(k / 3), 0.3, 0.02, -0.4])
+            for world in (one, two):
+                for _ in range(8):
+                    world.step(command)
+            pairs = [world.render(np.random.default_rng(k)) for world in (one, two)]
+            np.testing.assert_array_equal(pairs[0][0], pairs[1][0])
+            np.testing.assert_array_equal(pairs[0][1], pairs[1][1])
+            assert pairs[1][1].flags.writeable
+    finally:
+        one.close()
+        two.close()
+    assert worker.poll() == 0, "the worker process ended with the world"
