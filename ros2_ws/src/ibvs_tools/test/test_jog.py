@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pytest
+import yaml
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
@@ -18,6 +19,7 @@ from ibvs_common.processes import ManagedProcess
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_testing import wait_for_nodes, wait_until
 from scara_description.kinematics import JOINT_NAMES
+from scara_driver_sim.scenario import SMALL_CAMERA
 
 pytestmark = pytest.mark.e2e
 NODES = ["/ibvs_controller", "/scara_driver", "/stereo_camera", "/feature_tracker", "/target_predictor"]
@@ -31,9 +33,20 @@ def jog(env, *steps):
 
 @pytest.fixture(scope="module")
 def pipeline(ros_env, tmp_path_factory):
-    launcher = ManagedProcess("ibvs_launch", [sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "sim_static",
-                                              "--domain-id", ros_env["ROS_DOMAIN_ID"], "--log-dir",
-                                              str(tmp_path_factory.mktemp("jog_log"))], ros_env)
+    """The sim_static profile with 320x240 images (TinyRenderer): the simulator keeps up with the wall clock."""
+    folder = tmp_path_factory.mktemp("jog")
+    shipped = package_share("scara_driver_sim") / "config" / "scenarios" / "static_aruco.yaml"
+    scenario = yaml.safe_load(shipped.read_text())
+    scenario["camera"] = {**scenario.get("camera", {}), **SMALL_CAMERA}
+    (folder / "static_small.yaml").write_text(yaml.safe_dump(scenario))
+    profile = yaml.safe_load((package_share("ibvs_bringup") / "config" / "sim_static.yaml").read_text())
+    for node in profile["nodes"]:
+        if node["name"] == "scara_driver":
+            node["arguments"] = ["-p", f"scenario_file:={folder / 'static_small.yaml'}", "-p", "renderer:=tiny"]
+    (folder / "profile.yaml").write_text(yaml.safe_dump(profile))
+    launcher = ManagedProcess("ibvs_launch", [sys.executable, "-m", "ibvs_bringup.launcher", "--profile",
+                                              str(folder / "profile.yaml"), "--domain-id", ros_env["ROS_DOMAIN_ID"],
+                                              "--log-dir", str(folder / "log")], ros_env)
     try:
         yield launcher
     finally:
@@ -73,9 +86,10 @@ def test_jog_to_the_grasp_pose_teach_jog_away_and_the_servo_returns(ros_env, pro
     assert code == 0 and "disable: ok" in out, out
 
 
-def read_screen(master, seconds):
+def read_screen(master, seconds, until=()):
+    """What the tool wrote to its terminal within ``seconds``, or as soon as it shows every text of ``until``."""
     text, deadline = b"", time.monotonic() + seconds
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not (until and all(t.encode() in text for t in until)):
         if select.select([master], [], [], 0.05)[0]:
             try:
                 text += os.read(master, 4096)
@@ -100,8 +114,9 @@ def test_keys_move_while_held_stop_on_release_and_a_lost_terminal_stops_the_tool
                             stdin=slave, stdout=slave, stderr=errors, start_new_session=True)
     os.close(slave)
     try:
-        screen = read_screen(master, 15.0)
-        assert "joint jog at 30%" in screen and "shoulder" in screen and "[-2.30, +2.30] rad" in screen, screen
+        expected = ("joint jog at 30%", "shoulder", "[-2.30, +2.30] rad")
+        screen = read_screen(master, 30.0, until=expected)
+        assert all(text in screen for text in expected), screen
 
         def position():
             wait_until(probe, lambda: False, 0.3)
