@@ -38,15 +38,21 @@ from ibvs_core.files import write_atomically
 from ibvs_experiments.trial_metrics import json_ready
 
 SPIN = "while True: pass"
-PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "composed", False),
+PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "separate_raw", False),
+        ("lockstep_640", "idle", "composed", False), ("lockstep_640", "idle", "composed_raw", False),
         ("lockstep_640", "idle", "composed_pipeline", False),
-        ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "composed_pipeline", False),
+        ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "separate_raw", False),
+        ("realtime_320", "idle", "composed_pipeline", False),
         ("realtime_320", "busy", "separate", False), ("realtime_320", "busy", "separate", True)]
 """(mode, load, layout, SCHED_FIFO) of each pair of runs: without and with the CPU latency request, one after
 the other. Layouts: ``separate`` processes, ``composed`` (every node in one process, the simulator too; no
 loop in realtime, where its physics holds the interpreter lock) and ``composed_pipeline`` (the driver in its
-own process)."""
-LAYOUT_ARGUMENTS = {"separate": [], "composed": ["--composed"], "composed_pipeline": ["--composed", "pipeline"]}
+own process), the tracker on stereo_camera's rectified pair; ``_raw``: the tracker detects on the raw pair and
+rectifies only its feature points (the default since 2026-12-16)."""
+LAYOUT_ARGUMENTS = {"separate": ["--tracker-input", "rectified"], "separate_raw": ["--tracker-input", "raw"],
+                    "composed": ["--composed", "--tracker-input", "rectified"],
+                    "composed_raw": ["--composed", "--tracker-input", "raw"],
+                    "composed_pipeline": ["--composed", "pipeline", "--tracker-input", "rectified"]}
 
 
 def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_latency: int | None,
@@ -95,11 +101,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the sched_fifo runs' nodes")
     parser.add_argument("--executor", choices=("events", "single"), default="events", help="the nodes' executor")
     parser.add_argument("--rounds", type=int, default=1, help="repeat the plan this many times, interleaved")
+    parser.add_argument("--layout", action="append", choices=tuple(LAYOUT_ARGUMENTS),
+                        help="run only the plan's entries of this layout (repeatable; default: all)")
+    parser.add_argument("--mode", action="append", choices=("lockstep_640", "realtime_320"),
+                        help="run only the plan's entries of this mode (repeatable; default: both)")
     args = parser.parse_args(argv)
     plan = [(f"{mode}_{load}_{layout}{'_sched_fifo' if fifo else ''}{'' if latency is None else '_cpu_latency_0'}"
              f"{f'_round_{k + 1}' if args.rounds > 1 else ''}", load == "busy", layout,
              mode == "realtime_320", args.priority if fifo else 0, latency)
-            for k in range(args.rounds) for mode, load, layout, fifo in PLAN for latency in (None, 0)]
+            for k in range(args.rounds) for mode, load, layout, fifo in PLAN for latency in (None, 0)
+            if (not args.layout or layout in args.layout) and (not args.mode or mode in args.mode)]
     results = [run(*entry, args, args.domain_id + k) for k, entry in enumerate(plan)]
     for result in results:
         latency = result["image_to_command_ms"]

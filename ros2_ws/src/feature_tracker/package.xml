@@ -15,6 +15,9 @@
   <exec_depend>python3-pywt</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>scara_driver_sim</test_depend>
+  <test_depend>stereo_camera</test_depend>
+  <test_depend>ibvs_experiments</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

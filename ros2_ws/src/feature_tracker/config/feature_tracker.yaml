@@ -1,6 +1,7 @@
 feature_tracker:
   ros__parameters:
     target_model: aruco          # aruco | round_part | blob
+    input_images: raw            # raw: detect on image_raw, rectify the feature points | rectified: on image_rect
     aruco_dictionary: DICT_4X4_50
     aruco_id: 0                  # the part's marker
     track: part                  # part | fixture (the controller switches it to place)

@@ -1,10 +1,12 @@
 """rclpy face of feature_tracker: rectified pairs in, matched and triangulated features out.
 
-Subscribes to the rectified greyscale pair (``stereo/*/image_rect``; ``image_rect_color`` for the colour
-blob target). Publishes ``/features/stereo`` (PointCloud2, fields of :mod:`ibvs_common.feature_cloud`, header =
-the left rectified image's), ``/features/debug_image`` (rgb8 overlay, drawn only while someone subscribes) and
-per-second ``/diagnostics``. Each image is searched in a window around the features it last held
-(:mod:`feature_tracker.region`), whole when they are lost.
+Subscribes to the raw pair (``stereo/*/image_raw`` with its ``camera_info``) and rectifies only the detected
+points (:mod:`feature_tracker.raw_points`), or with ``input_images: rectified`` to the rectified greyscale pair
+(``stereo/*/image_rect``; ``image_rect_color`` for the colour blob target); the rectified pair is
+``stereo/*/camera_info_rect`` either way. Publishes ``/features/stereo`` (PointCloud2, fields of
+:mod:`ibvs_common.feature_cloud`, header = the left image's), ``/features/debug_image`` (rgb8 overlay of the
+image detected on, drawn only while someone subscribes) and per-second ``/diagnostics``. Each image is
+searched in a window around the features it last held (:mod:`feature_tracker.region`), whole when they are lost.
 """
 from __future__ import annotations
 
@@ -19,10 +21,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
+from feature_tracker.raw_points import point_rectifier
 from feature_tracker.region import RegionOfInterestDetector, RegionSettings
 from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
@@ -37,6 +40,7 @@ from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
 
 TRACK_CHOICES = ("part", "fixture")
+INPUT_CHOICES = ("rectified", "raw")
 
 SIDES = ("left", "right")
 
@@ -94,13 +98,21 @@ class FeatureTrackerNode(Node):
         self._stats: Counter = Counter()
         self._last_cloud: PointCloud2 | None = None
         self.stage = StageLatency("features")
+        self.raw_input = declare(self, "input_images", "raw", "detect on the raw pair (image_raw) and rectify only "
+                                 "the feature points with camera_info's K, D and camera_info_rect's R, P, or on the "
+                                 "rectified pair (stereo_camera's image_rect)", choices=INPUT_CHOICES,
+                                 read_only=True) == "raw"
         self._infos = subscribe_rectified_camera_info(self)
+        self._raw_infos: dict[str, CameraInfo] = {}
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         self.needs_colour = isinstance(self.part_target, BlobTarget)
-        stream = "image_rect_color" if self.needs_colour else "image_rect"
+        stream = "image_raw" if self.raw_input else "image_rect_color" if self.needs_colour else "image_rect"
         for side in SIDES:
             self.create_subscription(Image, f"stereo/{side}/{stream}", lambda m, s=side: self._sync.add(s, m),
                                      LATEST_IMAGE)
+            if self.raw_input:
+                self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
+                                         lambda m, s=side: self._raw_infos.__setitem__(s, m), qos_profile_sensor_data)
         self._cloud_pub = self.create_publisher(PointCloud2, "features/stereo", 10)
         self._debug_pub = self.create_publisher(Image, "features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")
@@ -137,7 +149,7 @@ class FeatureTrackerNode(Node):
             self._stats["resent_pairs"] += 1
             self._cloud_pub.publish(self._last_cloud)
             return
-        if set(self._infos) != set(SIDES):
+        if set(self._infos) != set(SIDES) or self.raw_input and set(self._raw_infos) != set(SIDES):
             self._stats["waiting_for_camera_info"] += 1
             return
         debug = self.publish_debug and self._debug_pub.get_subscription_count() > 0
@@ -160,10 +172,13 @@ class FeatureTrackerNode(Node):
             self._stats["no_baseline_in_camera_info"] += 1
             return
         detectors = self._detectors or {side: self.target for side in SIDES}
-        left_px, right_px = (detectors[side].detect(preprocess(grey, self.denoise, self.sharpen), bgr)
-                             for side, grey, bgr in zip(SIDES, greys, colours))
+        detected = [detectors[side].detect(preprocess(grey, self.denoise, self.sharpen), bgr)
+                    for side, grey, bgr in zip(SIDES, greys, colours)]
         if self._detectors:
             self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
+        left_px, right_px = detected if not self.raw_input else (
+            point_rectifier(self._raw_infos[side].k, self._raw_infos[side].d, self._infos[side].r,
+                            self._infos[side].p).rectify(pixels) for side, pixels in zip(SIDES, detected))
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._last_cloud = to_cloud(features, left_msg.header)
         self._cloud_pub.publish(self._last_cloud)
@@ -172,7 +187,7 @@ class FeatureTrackerNode(Node):
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())
         if debug:
-            self._debug_pub.publish(to_image_msg(self._overlay(colours[0], features, left_px), "rgb8",
+            self._debug_pub.publish(to_image_msg(self._overlay(colours[0], features, detected[0]), "rgb8",
                                                  left_msg.header))
 
     def _overlay(self, bgr: np.ndarray, features, detected: np.ndarray) -> np.ndarray:
@@ -198,7 +213,7 @@ class FeatureTrackerNode(Node):
         elif self._stats["resent_pairs"]:
             message = f"no new pair; {self._stats['resent_pairs']} resent pairs answered with the last features"
         else:
-            message = "waiting for rectified images"
+            message = f"waiting for {'raw' if self.raw_input else 'rectified'} images"
         self._diagnostics.publish(level, message, values)
         self._stats.clear()
 

@@ -9,6 +9,7 @@ from ibvs_testing import node_process, wait_until
 from scara_driver_sim.world import part_features
 
 CAMERA = "camera: {width: 320, height: 240, fx: 311.0, fy: 311.0, cx: 160.0, cy: 120.5, fps: 15.0}\n"
+C920_DISTORTION = (0.12, -0.26, 0.0, 0.0, 0.10)
 
 
 def pose_matrix(msg):
@@ -22,10 +23,15 @@ def pose_matrix(msg):
     return transform
 
 
-@pytest.mark.parametrize("part", ["aruco", "round_part"])
-def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path, part):
+@pytest.mark.parametrize("part, input_images, distortion", [
+    ("aruco", "rectified", None), ("round_part", "rectified", None), ("aruco", "raw", None),
+    ("aruco", "raw", C920_DISTORTION)])
+def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path, part, input_images, distortion):
+    """Detected on the rectified pair, or on the raw pair with only the points rectified (a lens with the
+    distortion of a C920 too: the raw points must be undistorted and rectified right)."""
     scenario = tmp_path / "scenario.yaml"
-    scenario.write_text(f"name: vision\npart: {part}\npart_start: [0.268, 0.223, 0.4]\n{CAMERA}")
+    camera = CAMERA if distortion is None else CAMERA.replace("}", f", distortion: {list(distortion)}}}")
+    scenario.write_text(f"name: vision\npart: {part}\npart_start: [0.268, 0.223, 0.4]\n{camera}")
     clouds, targets, cameras = [], {}, {}
     probe.create_subscription(PointCloud2, "/features/stereo", clouds.append, 10)
     key = lambda m: (m.header.stamp.sec, m.header.stamp.nanosec)
@@ -35,7 +41,7 @@ def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path,
                       ["-p", f"scenario_file:={scenario}", "-p", "renderer:=tiny"]) as driver, \
             node_process("stereo_camera", "stereo_camera_node", ros_env, []) as camera, \
             node_process("feature_tracker", "feature_tracker_node", ros_env,
-                         ["-p", f"target_model:={part}"]) as tracker:
+                         ["-p", f"target_model:={part}", "-p", f"input_images:={input_images}"]) as tracker:
         assert wait_until(probe, lambda: len(clouds) >= 3 and key(clouds[-1]) in targets and key(clouds[-1])
                           in cameras, 60.0), (driver.lines[-3:], camera.lines[-3:], tracker.lines[-3:])
     cloud = clouds[-1]

@@ -133,8 +133,10 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  camera + fault_remaps(args)),
         *fault_nodes(args),
         NodeSpec("feature_tracker", "feature_tracker", "feature_tracker_node",
-                 ("feature_tracker:config/feature_tracker.yaml",), 2, ("-p", f"target_model:={target}") +
-                 (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ())),
+                 ("feature_tracker:config/feature_tracker.yaml",), 2,
+                 ("-p", f"target_model:={target}", "-p", f"input_images:={args.tracker_input}") +
+                 (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ()) +
+                 (fault_remaps(args) if args.tracker_input == "raw" else ())),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
                                                                    *lookahead, *predictor))),
@@ -142,7 +144,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
 
 
 def fault_remaps(args: argparse.Namespace) -> tuple[str, ...]:
-    """With ``--fault``: stereo_camera reads the fault injector's output instead of the driver's images."""
+    """With ``--fault``: stereo_camera (and a tracker on the raw pair) reads the fault injector's output instead
+    of the driver's images."""
     if not args.fault:
         return ()
     return tuple(item for side in ("left", "right") for name in ("image_raw", "camera_info")
@@ -165,9 +168,10 @@ def feedforward(args: argparse.Namespace) -> bool:
 
 
 class Monitor:
-    """What the runner observes of the running pipeline."""
+    """What the runner observes of the running pipeline. With ``rectified_images`` false (a tracker on the raw
+    pair) it leaves the rectified images alone: stereo_camera renders them only while someone subscribes."""
 
-    def __init__(self, node) -> None:
+    def __init__(self, node, rectified_images: bool = True) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
         from rclpy.qos import qos_profile_sensor_data
@@ -202,8 +206,9 @@ class Monitor:
         node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
         node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, 50)
         node.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
-        node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
-                                 qos_profile_sensor_data)
+        if rectified_images:
+            node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
+                                     qos_profile_sensor_data)
         node.create_subscription(PointCloud2, "/target/prediction", lambda m: self._arrived("prediction", m), 10)
 
     def _on_status(self, msg) -> None:
@@ -381,7 +386,7 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "feedforward": feedforward(args), "integral_gain": args.integral_gain,
                     "gain_setting": "adaptive" if args.gain is None else args.gain,
                     "latency_compensation": args.latency_compensation,
-                    "time_mode": args.time_mode, "composed": args.composed,
+                    "time_mode": args.time_mode, "composed": args.composed, "tracker_input": args.tracker_input,
                     "realtime_priority": args.realtime_priority, "cpus": args.cpus,
                     "cpu_latency_us": args.cpu_latency_us, "success": False}
     started = time.monotonic()
@@ -401,7 +406,7 @@ def run_trial(args: argparse.Namespace) -> dict:
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node("ibvs_pick_place")
         try:
-            monitor = Monitor(node)
+            monitor = Monitor(node, rectified_images=args.tracker_input == "rectified")
             _run_task(args, node, monitor, pipeline, scenario, report)
         except RuntimeError as exc:
             report["error"] = str(exc)
@@ -608,6 +613,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--clearance", type=float, default=0.12, help="servo height above the grasp (m)")
     parser.add_argument("--row-tolerance", type=float, default=None,
                         help="the tracker's epipolar row tolerance (px; default: its config)")
+    parser.add_argument("--tracker-input", choices=("raw", "rectified"), default="raw",
+                        help="the tracker detects on the raw pair and rectifies only the feature points (one image "
+                             "hop less), or on stereo_camera's rectified pair")
     parser.add_argument("--timeout", type=float, default=60.0, help="sim seconds for the whole task")
     parser.add_argument("--wall-timeout", type=float, default=900.0, help="wall seconds for the whole task")
     parser.add_argument("--tolerance-mm", type=float, default=2.0)

@@ -1,12 +1,13 @@
 """rclpy face of stereo_camera: raw pairs in (topics, USB or files), rectified pairs out.
 
 Publishes, as image_proc does, ``/stereo/{left,right}/image_rect`` (mono8: the greyscale is rectified, a third
-of the colour's cost) and ``/stereo/{left,right}/image_rect_color`` (the input's colour encoding, rectified only
-while someone subscribes), both with sensor-data QoS, and ``/stereo/{left,right}/camera_info_rect``
+of the colour's cost) and ``/stereo/{left,right}/image_rect_color`` (the input's colour encoding), both with
+sensor-data QoS and each rectified only while someone subscribes, and ``/stereo/{left,right}/camera_info_rect``
 (K = rectified P[:3, :3], D = 0, R = the rectifying rotation, P with ``Tx = -fx b`` on the right), all of a
-pair with the stamp of the raw pair. Calibration comes from camera_info YAML files plus an
-extrinsics file, or, with ``source: topics`` and no files, from the incoming camera_info of a parallel
-rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
+pair with the stamp of the raw pair. With a USB or files source it also publishes the raw pair
+(``image_raw``) with its ``camera_info`` (each camera's K and D, the rectifying R and P). Calibration comes
+from camera_info YAML files plus an extrinsics file, or, with ``source: topics`` and no files, from the
+incoming camera_info of a parallel rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
 from __future__ import annotations
 
@@ -117,6 +118,8 @@ class StereoCameraNode(Node):
         else:
             self._raw_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_raw", qos_profile_sensor_data)
                               for side in SIDES}
+            self._raw_info_pubs = {side: self.create_publisher(CameraInfo, f"stereo/{side}/camera_info",
+                                                               qos_profile_sensor_data) for side in SIDES}
             self.create_timer(1.0 / self.rate, self._capture_pair, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _set_calibration(self, left: CameraCalibration, right: CameraCalibration, extrinsics: StereoExtrinsics) -> None:
@@ -155,13 +158,18 @@ class StereoCameraNode(Node):
 
     def _publish(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header,
                  started: float | None = None) -> None:
-        grey = self.rectifier.rectify(to_grey(left, encoding), to_grey(right, encoding))
-        colour = encoding != "mono8" and any(p.get_subscription_count() for p in self._colour_pubs.values())
-        colour_rect = self.rectifier.rectify(left, right) if colour else (None, None)
+        """The pair's camera_info_rect, and its rectified images while someone subscribes to them (a tracker
+        that detects on the raw images does not)."""
+        subscribed = lambda publishers: any(p.get_subscription_count() for p in publishers.values())
+        grey = self.rectifier.rectify(to_grey(left, encoding), to_grey(right, encoding)) \
+            if subscribed(self._rect_pubs) else (None, None)
+        colour_rect = self.rectifier.rectify(left, right) if encoding != "mono8" and subscribed(self._colour_pubs) \
+            else (None, None)
         for side, image, colour_image, calibration in zip(SIDES, grey, colour_rect, self.rectified):
             side_header = Header(stamp=header.stamp, frame_id=header.frame_id.replace("left", side, 1)
                                  if side == "right" else header.frame_id)
-            self._rect_pubs[side].publish(to_image_msg(image, "mono8", side_header))
+            if image is not None:
+                self._rect_pubs[side].publish(to_image_msg(image, "mono8", side_header))
             if colour_image is not None:
                 self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, side_header))
             self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
@@ -191,9 +199,10 @@ class StereoCameraNode(Node):
         encoding = "bgr8" if left.ndim == 3 else "mono8"
         age = Duration(seconds=max(time.time() - captured, 0.0))
         header = Header(stamp=(self.get_clock().now() - age).to_msg(), frame_id="left_camera_optical_frame")
-        for side, image in zip(SIDES, (left, right)):
-            self._raw_pubs[side].publish(to_image_msg(image, encoding, Header(
-                stamp=header.stamp, frame_id=f"{side}_camera_optical_frame")))
+        for side, image, calibration in zip(SIDES, (left, right), self.rectifier.raw_calibrations()):
+            side_header = Header(stamp=header.stamp, frame_id=f"{side}_camera_optical_frame")
+            self._raw_pubs[side].publish(to_image_msg(image, encoding, side_header))
+            self._raw_info_pubs[side].publish(camera_info_msg(calibration, side_header))
         try:
             self._publish(left, right, encoding, header)
         except CalibrationError as exc:

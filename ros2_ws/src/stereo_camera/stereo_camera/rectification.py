@@ -62,12 +62,25 @@ class StereoRectifier:
                      for image, (m1, m2), identity in zip((left, right), self._maps, self.identity))
 
     def rectified_calibrations(self) -> tuple[CameraCalibration, CameraCalibration]:
-        """camera_info of the rectified images: no distortion, identity R, the rectified P (K = P[:3, :3])."""
+        """camera_info of the rectified images: no distortion, the rectified P (K = P[:3, :3]), and R the rotation
+        from the camera's optical frame to the rectified one (what the controller needs of a verged rig)."""
         out = []
-        for cal, projection in zip(self._calibrations, (self.left_projection, self.right_projection)):
+        for cal, rotation, projection in zip(self._calibrations, (self.left_rotation, self.right_rotation),
+                                             (self.left_projection, self.right_projection)):
             out.append(CameraCalibration(camera_name=cal.camera_name, width=cal.width, height=cal.height,
                                          camera_matrix=projection[:, :3].copy(), distortion_model="plumb_bob",
-                                         distortion=np.zeros(5), rectification=np.eye(3), projection=projection))
+                                         distortion=np.zeros(5), rectification=rotation.copy(), projection=projection))
+        return out[0], out[1]
+
+    def raw_calibrations(self) -> tuple[CameraCalibration, CameraCalibration]:
+        """camera_info of the raw images, as ROS has it: each camera's K and D, with the rectifying R and P."""
+        out = []
+        for cal, rotation, projection in zip(self._calibrations, (self.left_rotation, self.right_rotation),
+                                             (self.left_projection, self.right_projection)):
+            out.append(CameraCalibration(camera_name=cal.camera_name, width=cal.width, height=cal.height,
+                                         camera_matrix=cal.camera_matrix, distortion_model=cal.distortion_model,
+                                         distortion=cal.distortion, rectification=rotation.copy(),
+                                         projection=projection))
         return out[0], out[1]
 
     def rectify_points(self, side: str, pixels: np.ndarray) -> np.ndarray:

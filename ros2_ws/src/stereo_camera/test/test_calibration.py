@@ -133,6 +133,14 @@ def test_rectification_puts_matches_on_one_row_and_recovers_depth(verge_deg):
     true_depth = ((points @ left_rot) @ rectifier.left_rotation.T)[:, 2]
     np.testing.assert_allclose(depth_rect, true_depth, rtol=1e-6)
     assert rectifier.right_projection[0, 3] == pytest.approx(-rectifier.fx * 0.06, rel=1e-6)
+    rectified, raw = rectifier.rectified_calibrations(), rectifier.raw_calibrations()
+    for side, rotation, projection in ((0, rectifier.left_rotation, rectifier.left_projection),
+                                       (1, rectifier.right_rotation, rectifier.right_projection)):
+        np.testing.assert_array_equal(rectified[side].rectification, rotation)
+        np.testing.assert_array_equal(raw[side].rectification, rotation)
+        np.testing.assert_array_equal(raw[side].projection, projection)
+        np.testing.assert_array_equal(raw[side].camera_matrix, K)
+    assert np.allclose(rectified[0].rectification, np.eye(3)) == (verge_deg == 0.0)
 
 
 def test_rectified_images_move_pixels_where_the_points_say():
