@@ -17,7 +17,6 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>scara_driver_sim</test_depend>
   <test_depend>stereo_camera</test_depend>
-  <test_depend>ibvs_experiments</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

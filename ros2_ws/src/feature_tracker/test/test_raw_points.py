@@ -1,21 +1,24 @@
 """Raw feature points carried to the rectified image: the same pixels as the stereo rectifier's, on a verged
 rig with a distorted lens; untouched where rectification moves nothing."""
-import dataclasses
-
 import numpy as np
 import pytest
 
 from feature_tracker.raw_points import point_rectifier
-from ibvs_experiments.sim_setpoint import scenario_calibration
-from scara_driver_sim.scenario import CameraSpec, Scenario
+from stereo_camera.calibration_io import CameraCalibration, StereoExtrinsics
 from stereo_camera.rectification import StereoRectifier
 
 pytestmark = pytest.mark.unit
+K = np.array([[622.0, 0.0, 320.0], [0.0, 622.0, 241.0], [0.0, 0.0, 1.0]])
 
 
 def rectifier(verge_angle, distortion):
-    calibration, extrinsics = scenario_calibration(Scenario(camera=CameraSpec(verge_angle=verge_angle)))
-    calibration = dataclasses.replace(calibration, distortion=np.array(distortion, dtype=float))
+    """A rig of two such cameras 6 cm apart, each turned by half the verge angle toward the other."""
+    calibration = CameraCalibration("cam", 640, 480, K, "plumb_bob", np.array(distortion, dtype=float), np.eye(3),
+                                    np.hstack([K, np.zeros((3, 1))]))
+    half = verge_angle / 2.0
+    turn = lambda a: np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+    left, right = turn(half), turn(-half)
+    extrinsics = StereoExtrinsics(right.T @ left, -right.T @ np.array([0.06, 0.0, 0.0]))
     return StereoRectifier(calibration, calibration, extrinsics)
 
 

@@ -1,9 +1,9 @@
 """``ibvs_fault_injector``: a node between the camera driver and ``stereo_camera`` that spoils the image stream.
 
 It subscribes to ``/stereo/{left,right}/image_raw`` and ``camera_info``, and republishes them on
-``/faults/{left,right}/...``; ``stereo_camera`` is started remapped onto those topics. The faults are
-parameters that can be changed at run time, and they act only between ``start_s`` and ``start_s +
-duration_s`` of image time (``duration_s`` < 0: until the end):
+``/faults/{left,right}/...``; ``stereo_camera`` and the tracker (on the raw pair) are started remapped onto
+those topics. The faults are parameters that can be changed at run time, and they act only between
+``start_s`` and ``start_s + duration_s`` of image time (``duration_s`` < 0: until the end):
 - ``drop_rate``: this fraction of pairs is lost;
 - ``delay_s`` ± ``jitter_s``: pairs are delivered late (wall time, for realtime runs);
 - ``desync_frames``: the right image is N frames older than the left, with the left's stamp;
