@@ -93,18 +93,26 @@ def test_the_controller_answers_garbage_features_with_zero_and_stays_up(ros_env,
     assert process.poll() == 0
 
 
-def test_the_tracker_drops_images_of_a_wrong_encoding_or_size_and_stays_up(ros_env, probe):
+@pytest.mark.parametrize("input_images", ["raw", "rectified"])
+def test_the_tracker_drops_images_of_a_wrong_encoding_or_size_and_stays_up(ros_env, probe, input_images):
     diagnostics = []
     probe.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
-    images = [probe.create_publisher(Image, f"/stereo/{side}/image_rect", qos_profile_sensor_data)
+    stream = "image_raw" if input_images == "raw" else "image_rect"
+    images = [probe.create_publisher(Image, f"/stereo/{side}/{stream}", qos_profile_sensor_data)
               for side in ("left", "right")]
     infos = [probe.create_publisher(CameraInfo, f"/stereo/{side}/camera_info_rect", qos_profile_sensor_data)
              for side in ("left", "right")]
-    with node_process("feature_tracker", "feature_tracker_node", ros_env) as process:
-        assert wait_until(probe, lambda: all(p.get_subscription_count() > 0 for p in images + infos), 30.0), \
-            process.lines
+    raw_infos = [probe.create_publisher(CameraInfo, f"/stereo/{side}/camera_info", qos_profile_sensor_data)
+                 for side in ("left", "right")] if input_images == "raw" else []
+    with node_process("feature_tracker", "feature_tracker_node", ros_env,
+                      ["-p", f"input_images:={input_images}"]) as process:
+        assert wait_until(probe, lambda: all(p.get_subscription_count() > 0 for p in images + infos + raw_infos),
+                          30.0), process.lines
         for info, side in zip(infos, (0, 1)):
             info.publish(CameraInfo(width=640, height=480, p=[622.0, 0, 320, -37.3 * side, 0, 622, 241, 0, 0, 0, 1, 0]))
+        raw_info = CameraInfo(width=640, height=480, k=[622.0, 0, 320, 0, 622, 241, 0, 0, 1], r=[1.0, 0, 0, 0, 1, 0, 0, 0, 1])
+        for publisher in raw_infos:
+            publisher.publish(raw_info)
         wait_until(probe, lambda: False, 0.5)
         cases = (("yuv422_weird", 640, 1280, 1280 * 480), ("mono8", 640, 640, 100), ("mono8", 320, 320, 320 * 480))
         for k, (encoding, width, step, size) in enumerate(cases * 2):
@@ -113,6 +121,8 @@ def test_the_tracker_drops_images_of_a_wrong_encoding_or_size_and_stays_up(ros_e
                 header.stamp.sec = k + 1
                 info.publish(CameraInfo(header=header, width=640, height=480,
                                         p=[622.0, 0, 320, -37.3 * side, 0, 622, 241, 0, 0, 0, 1, 0]))
+                for publisher in raw_infos[side:side + 1]:
+                    publisher.publish(raw_info)
                 w = width if side == 0 else 640
                 image.publish(Image(header=header, height=480, width=w, encoding=encoding if side == 0 else "mono8",
                                     step=step if side == 0 else 640,
