@@ -1,4 +1,4 @@
-"""rclpy face of feature_tracker: rectified pairs in, matched and triangulated features out.
+"""rclpy face of feature_tracker: stereo pairs in (raw, or rectified), matched and triangulated features out.
 
 Subscribes to the raw pair (``stereo/*/image_raw`` with its ``camera_info``) and rectifies only the detected
 points (:mod:`feature_tracker.raw_points`), or with ``input_images: rectified`` to the rectified greyscale pair
