@@ -232,8 +232,7 @@ class SimWorld:
         """Robot at the scenario's start joints, at rest; the part back on its path at time 0; suction off."""
         self.set_suction(False)
         self._released = False
-        for index, value in zip(self.joint_indices, self.scenario.robot_start):
-            self._call("resetJointState", self.robot_id, index, value, 0.0)
+        self._put_joints(self.scenario.robot_start)
         self._path_origin = self.time
         self._place_part_on_path()
 
@@ -254,9 +253,13 @@ class SimWorld:
 
     def follow(self, q: np.ndarray) -> None:
         """Put the robot at joints ``q`` (a real robot's, for the camera twin) and advance one physics period."""
+        self._put_joints(q)
+        self.step(np.zeros(len(self.joint_indices)))
+
+    def _put_joints(self, q) -> None:
+        """Set the robot's joints to ``q`` (kinematics' order), at rest."""
         for index, value in zip(self.joint_indices, q):
             self._call("resetJointState", self.robot_id, index, float(value), 0.0)
-        self.step(np.zeros(len(self.joint_indices)))
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint positions and velocities in the kinematics' order."""
@@ -296,14 +299,13 @@ class SimWorld:
 
     def scene_state(self, view_matrix: list[float]) -> SceneState:
         """What moves in the scene now, and a camera's view: for a render worker to show the same."""
-        joints = tuple(float(s[0]) for s in self._call("getJointStates", self.robot_id, self.joint_indices))
         position, orientation = self._call("getBasePositionAndOrientation", self.part_id)
-        return SceneState(joints, tuple(position), tuple(orientation), tuple(view_matrix))
+        return SceneState(tuple(float(v) for v in self.joint_state()[0]), tuple(position), tuple(orientation),
+                          tuple(view_matrix))
 
     def show(self, state: SceneState) -> None:
         """Put what moves where ``state`` says (a render worker's scene follows the world's)."""
-        for index, value in zip(self.joint_indices, state.joints):
-            self._call("resetJointState", self.robot_id, index, value, 0.0)
+        self._put_joints(state.joints)
         self._call("resetBasePositionAndOrientation", self.part_id, state.part_position, state.part_orientation)
 
     def render(self, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:

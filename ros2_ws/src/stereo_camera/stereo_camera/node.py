@@ -88,6 +88,7 @@ class StereoCameraNode(Node):
                                     maximum=1.0, read_only=True))
         self.rectifier: StereoRectifier | None = None
         self.rectified: tuple[CameraCalibration, CameraCalibration] | None = None
+        self.raw: tuple[CameraCalibration, CameraCalibration] | None = None
         self.pair_id = ""
         if all(files):
             self._set_calibration(load_camera_info_yaml(files[0]), load_camera_info_yaml(files[1]),
@@ -125,6 +126,7 @@ class StereoCameraNode(Node):
     def _set_calibration(self, left: CameraCalibration, right: CameraCalibration, extrinsics: StereoExtrinsics) -> None:
         self.rectifier = StereoRectifier(left, right, extrinsics, alpha=self.alpha)
         self.rectified = self.rectifier.rectified_calibrations()
+        self.raw = self.rectifier.raw_calibrations()
         self.pair_id = self.rectifier.pair_id
         self.get_logger().info(f"rectified pair {self.pair_id}: rectified fx {self.rectifier.fx:.1f} px, "
                                f"baseline {self.rectifier.baseline:.4f} m"
@@ -199,7 +201,7 @@ class StereoCameraNode(Node):
         encoding = "bgr8" if left.ndim == 3 else "mono8"
         age = Duration(seconds=max(time.time() - captured, 0.0))
         header = Header(stamp=(self.get_clock().now() - age).to_msg(), frame_id="left_camera_optical_frame")
-        for side, image, calibration in zip(SIDES, (left, right), self.rectifier.raw_calibrations()):
+        for side, image, calibration in zip(SIDES, (left, right), self.raw):
             side_header = Header(stamp=header.stamp, frame_id=f"{side}_camera_optical_frame")
             self._raw_pubs[side].publish(to_image_msg(image, encoding, side_header))
             self._raw_info_pubs[side].publish(camera_info_msg(calibration, side_header))

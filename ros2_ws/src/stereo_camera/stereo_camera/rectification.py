@@ -9,6 +9,8 @@ right one carrying ``Tx = -fx * baseline`` (REP / camera_info convention).
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import cv2
 import numpy as np
 
@@ -64,24 +66,16 @@ class StereoRectifier:
     def rectified_calibrations(self) -> tuple[CameraCalibration, CameraCalibration]:
         """camera_info of the rectified images: no distortion, the rectified P (K = P[:3, :3]), and R the rotation
         from the camera's optical frame to the rectified one (what the controller needs of a verged rig)."""
-        out = []
-        for cal, rotation, projection in zip(self._calibrations, (self.left_rotation, self.right_rotation),
-                                             (self.left_projection, self.right_projection)):
-            out.append(CameraCalibration(camera_name=cal.camera_name, width=cal.width, height=cal.height,
-                                         camera_matrix=projection[:, :3].copy(), distortion_model="plumb_bob",
-                                         distortion=np.zeros(5), rectification=rotation.copy(), projection=projection))
-        return out[0], out[1]
+        left, right = self.raw_calibrations()
+        return tuple(replace(cal, camera_matrix=cal.projection[:, :3].copy(), distortion_model="plumb_bob",
+                             distortion=np.zeros(5)) for cal in (left, right))
 
     def raw_calibrations(self) -> tuple[CameraCalibration, CameraCalibration]:
         """camera_info of the raw images, as ROS has it: each camera's K and D, with the rectifying R and P."""
-        out = []
-        for cal, rotation, projection in zip(self._calibrations, (self.left_rotation, self.right_rotation),
-                                             (self.left_projection, self.right_projection)):
-            out.append(CameraCalibration(camera_name=cal.camera_name, width=cal.width, height=cal.height,
-                                         camera_matrix=cal.camera_matrix, distortion_model=cal.distortion_model,
-                                         distortion=cal.distortion, rectification=rotation.copy(),
-                                         projection=projection))
-        return out[0], out[1]
+        left, right = (replace(cal, rectification=rotation.copy(), projection=projection)
+                       for cal, rotation, projection in zip(self._calibrations, (self.left_rotation, self.right_rotation),
+                                                            (self.left_projection, self.right_projection)))
+        return left, right
 
     def rectify_points(self, side: str, pixels: np.ndarray) -> np.ndarray:
         """Raw pixels (Nx2) of one camera mapped to the rectified image (for epipolar error checks)."""
