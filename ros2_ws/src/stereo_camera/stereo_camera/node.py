@@ -4,8 +4,10 @@ Publishes, as image_proc does, ``/stereo/{left,right}/image_rect`` (mono8: the g
 of the colour's cost) and ``/stereo/{left,right}/image_rect_color`` (the input's colour encoding), both with
 sensor-data QoS and each rectified only while someone subscribes, and ``/stereo/{left,right}/camera_info_rect``
 (K = rectified P[:3, :3], D = 0, R = the rectifying rotation, P with ``Tx = -fx b`` on the right), all of a
-pair with the stamp of the raw pair. With a USB or files source it also publishes the raw pair
-(``image_raw``) with its ``camera_info`` (each camera's K and D, the rectifying R and P). Calibration comes
+pair with the stamp of the raw pair. With ``source: topics`` each raw camera_info pair gives the
+camera_info_rect pair, and the raw images are subscribed only while someone subscribes to a rectified one.
+With a USB or files source it also publishes the raw pair (``image_raw``) with its ``camera_info`` (each
+camera's K and D, the rectifying R and P). Calibration comes
 from camera_info YAML files plus an extrinsics file, or, with ``source: topics`` and no files, from the
 incoming camera_info of a parallel rig (K, D of each camera; baseline from the right camera's ``P[3] = -fx b``).
 """
@@ -108,14 +110,13 @@ class StereoCameraNode(Node):
         self._camera_infos: dict[str, CameraInfo] = {}
         self._capture = None
         self.stage = StageLatency("rectified")
+        self._image_subscriptions: list = []
         if self.source == "topics":
-            self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
+            self._image_sync = ExactTimeSynchronizer(SIDES, self._on_pair)
+            self._info_sync = ExactTimeSynchronizer(SIDES, self._on_info_pair)
             for side in SIDES:
-                self.create_subscription(Image, f"stereo/{side}/image_raw",
-                                         lambda msg, s=side: self._sync.add(s, msg), LATEST_IMAGE)
                 self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
-                                         lambda msg, s=side: self._camera_infos.__setitem__(s, msg),
-                                         qos_profile_sensor_data)
+                                         lambda msg, s=side: self._info_sync.add(s, msg), qos_profile_sensor_data)
         else:
             self._raw_pubs = {side: self.create_publisher(Image, f"stereo/{side}/image_raw", qos_profile_sensor_data)
                               for side in SIDES}
@@ -146,37 +147,70 @@ class StereoCameraNode(Node):
         self.counters["last_error"] = reason
         self.get_logger().warn(reason, throttle_duration_sec=2.0)
 
-    def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
+    def _rectified_images_wanted(self) -> bool:
+        return any(p.get_subscription_count() for p in (*self._rect_pubs.values(), *self._colour_pubs.values()))
+
+    def _on_info_pair(self, left_msg: CameraInfo, right_msg: CameraInfo) -> None:
+        """A raw pair's camera_info (source ``topics``): its camera_info_rect, and the raw images subscribed
+        only while someone subscribes to a rectified image (image_proc's lazy subscription: a tracker that
+        detects on the raw images leaves them to it alone)."""
         started = time.perf_counter()
+        self._camera_infos = {"left": left_msg, "right": right_msg}
         try:
             if self.rectifier is None:
                 self._calibration_from_topics()
+        except CalibrationError as exc:
+            self._fail(f"pair dropped: {exc}")
+            return
+        self._publish_infos(left_msg.header)
+        wanted = self._rectified_images_wanted()
+        if wanted and not self._image_subscriptions:
+            self._image_subscriptions = [
+                self.create_subscription(Image, f"stereo/{side}/image_raw",
+                                         lambda msg, s=side: self._image_sync.add(s, msg), LATEST_IMAGE)
+                for side in SIDES]
+        elif not wanted and self._image_subscriptions:
+            for subscription in self._image_subscriptions:
+                self.destroy_subscription(subscription)
+            self._image_subscriptions = []
+        if not wanted:
+            self.counters["pairs"] += 1
+            self.stage.add(age_s(self.get_clock(), stamp_to_seconds(left_msg.header.stamp)), started)
+
+    def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
+        started = time.perf_counter()
+        try:
             if left_msg.encoding != right_msg.encoding:
                 raise ImageConversionError(f"left is {left_msg.encoding}, right is {right_msg.encoding}")
-            self._publish(from_image_msg(left_msg), from_image_msg(right_msg), left_msg.encoding, left_msg.header,
-                          started)
-        except (ImageConversionError, CalibrationError) as exc:
+            self._publish_images(from_image_msg(left_msg), from_image_msg(right_msg), left_msg.encoding,
+                                 left_msg.header)
+        except ImageConversionError as exc:
             self._fail(f"pair dropped: {exc}")
+            return
+        self.counters["pairs"] += 1
+        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(left_msg.header.stamp)), started)
 
-    def _publish(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header,
-                 started: float | None = None) -> None:
-        """The pair's camera_info_rect, and its rectified images while someone subscribes to them (a tracker
-        that detects on the raw images does not)."""
+    @staticmethod
+    def _side_header(header: Header, side: str) -> Header:
+        return Header(stamp=header.stamp, frame_id=header.frame_id.replace("left", side, 1) if side == "right"
+                      else header.frame_id)
+
+    def _publish_infos(self, header: Header) -> None:
+        for side, calibration in zip(SIDES, self.rectified):
+            self._info_pubs[side].publish(camera_info_msg(calibration, self._side_header(header, side)))
+
+    def _publish_images(self, left: np.ndarray, right: np.ndarray, encoding: str, header: Header) -> None:
+        """The pair's rectified images, each kind while someone subscribes to it."""
         subscribed = lambda publishers: any(p.get_subscription_count() for p in publishers.values())
         grey = self.rectifier.rectify(to_grey(left, encoding), to_grey(right, encoding)) \
             if subscribed(self._rect_pubs) else (None, None)
         colour_rect = self.rectifier.rectify(left, right) if encoding != "mono8" and subscribed(self._colour_pubs) \
             else (None, None)
-        for side, image, colour_image, calibration in zip(SIDES, grey, colour_rect, self.rectified):
-            side_header = Header(stamp=header.stamp, frame_id=header.frame_id.replace("left", side, 1)
-                                 if side == "right" else header.frame_id)
+        for side, image, colour_image in zip(SIDES, grey, colour_rect):
             if image is not None:
-                self._rect_pubs[side].publish(to_image_msg(image, "mono8", side_header))
+                self._rect_pubs[side].publish(to_image_msg(image, "mono8", self._side_header(header, side)))
             if colour_image is not None:
-                self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, side_header))
-            self._info_pubs[side].publish(camera_info_msg(calibration, side_header))
-        self.counters["pairs"] += 1
-        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(header.stamp)), started)
+                self._colour_pubs[side].publish(to_image_msg(colour_image, encoding, self._side_header(header, side)))
 
     def _open(self) -> None:
         if self.source == "usb":
@@ -205,10 +239,11 @@ class StereoCameraNode(Node):
             side_header = Header(stamp=header.stamp, frame_id=f"{side}_camera_optical_frame")
             self._raw_pubs[side].publish(to_image_msg(image, encoding, side_header))
             self._raw_info_pubs[side].publish(camera_info_msg(calibration, side_header))
-        try:
-            self._publish(left, right, encoding, header)
-        except CalibrationError as exc:
-            self._fail(f"pair dropped: {exc}")
+        started = time.perf_counter()
+        self._publish_images(left, right, encoding, header)
+        self._publish_infos(header)
+        self.counters["pairs"] += 1
+        self.stage.add(age_s(self.get_clock(), stamp_to_seconds(header.stamp)), started)
 
     def _report(self) -> None:
         c = self.counters

@@ -97,3 +97,41 @@ def test_files_source_replays_two_videos(ros_env, probe, tmp_path):
     assert pairs, "colour and grey images of one pair share its stamp"
     expected = cv2.cvtColor(np.asarray(from_image_msg(pairs[-1][1])), cv2.COLOR_BGR2GRAY).astype(int)
     assert np.abs(from_image_msg(pairs[-1][0]).astype(int) - expected).mean() < 1.0, "the grey image is the colour one's"
+
+
+def test_topics_source_subscribes_the_raw_images_only_while_a_rectified_image_is_wanted(ros_env, probe):
+    from std_msgs.msg import Header
+
+    from ibvs_common.image_conversion import to_image_msg
+
+    fx, baseline = 400.0, 0.06
+    publishers = {side: (probe.create_publisher(Image, f"/stereo/{side}/image_raw", qos_profile_sensor_data),
+                         probe.create_publisher(CameraInfo, f"/stereo/{side}/camera_info", qos_profile_sensor_data))
+                  for side in ("left", "right")}
+    image = np.random.default_rng(0).integers(0, 255, (240, 320, 3), dtype=np.uint8)
+
+    def publish_pair():
+        stamp = probe.get_clock().now().to_msg()
+        for side, (image_pub, info_pub) in publishers.items():
+            header = Header(stamp=stamp, frame_id=f"{side}_camera_optical_frame")
+            tx = -fx * baseline if side == "right" else 0.0
+            image_pub.publish(to_image_msg(image, "rgb8", header))
+            info_pub.publish(CameraInfo(header=header, width=320, height=240, distortion_model="plumb_bob",
+                                        d=[0.0] * 5, k=[fx, 0.0, 160.0, 0.0, fx, 120.0, 0.0, 0.0, 1.0],
+                                        r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                                        p=[fx, 0.0, 160.0, tx, 0.0, fx, 120.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
+
+    probe.create_timer(0.05, publish_pair)
+    infos, rectified = [], []
+    probe.create_subscription(CameraInfo, "/stereo/right/camera_info_rect", infos.append, qos_profile_sensor_data)
+    with node_process("stereo_camera", "stereo_camera_node", ros_env) as process:
+        assert wait_until(probe, lambda: len(infos) >= 5, 30.0), process.lines
+        assert probe.count_subscribers("/stereo/left/image_raw") == 0, "raw images taken with nobody to rectify for"
+        assert infos[-1].p[3] == -fx * baseline
+        wanted = probe.create_subscription(Image, "/stereo/left/image_rect", rectified.append, qos_profile_sensor_data)
+        assert wait_until(probe, lambda: len(rectified) >= 3, 30.0), process.lines
+        assert probe.count_subscribers("/stereo/left/image_raw") == 1
+        assert rectified[-1].encoding == "mono8" and rectified[-1].width == 320
+        probe.destroy_subscription(wanted)
+        assert wait_until(probe, lambda: probe.count_subscribers("/stereo/left/image_raw") == 0, 30.0), \
+            "raw images still taken after the last rectified-image subscriber left"
