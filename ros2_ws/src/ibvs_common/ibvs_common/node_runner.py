@@ -10,6 +10,14 @@ without rebuilding a wait set in Python, which costs the ``SingleThreadedExecuto
 wake-up on this product's nodes (measured: a small-message round trip between two processes 0.14 ms
 against 0.66 ms). ``IBVS_EXECUTOR=single`` selects the ``SingleThreadedExecutor`` instead.
 
+Each process creates its nodes (and so its DDS participant) while it holds a machine-wide file lock
+(:func:`participant_creation_lock`): Fast DDS picks each participant's shared-memory ports by trying them,
+and participants created at the same moment on a loaded machine can collide on one port
+(``RTPS_TRANSPORT_SHM Error: Failed init_port ...: open_and_lock_file failed``, eProsima/Fast-DDS#6117,
+ros2/rmw_fastrtps#860); such a node never joined the graph here (seen twice in one day with two benchmark
+shards and the test suite on two cores). The lock serializes only the creation; the imports before it
+and a node's ``on_start()`` after it (the simulator's world) still run in parallel.
+
 With ``IBVS_PROFILE_DIR`` set, the spin loop runs under cProfile and its statistics are written at shutdown
 to ``$IBVS_PROFILE_DIR/<node name>.<pid>.prof`` (read them with ``python -m pstats``): where a node's time
 goes during a trial, in its own process.
@@ -17,11 +25,16 @@ goes during a trial, in its own process.
 from __future__ import annotations
 
 import cProfile
+import fcntl
 import os
 import signal
 import sys
+import tempfile
 import threading
-from collections.abc import Callable, Sequence
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
 
 import rclpy
 from rclpy.context import Context
@@ -39,6 +52,31 @@ PROFILE_DIR_VARIABLE = "IBVS_PROFILE_DIR"
 STARTUP_ERROR_EXIT_CODE = 2
 EXECUTOR_VARIABLE = "IBVS_EXECUTOR"
 EXECUTORS = ("events", "single")
+PARTICIPANT_LOCK_PATH = Path(tempfile.gettempdir()) / "ibvs_dds_participant.lock"
+PARTICIPANT_LOCK_TIMEOUT_S = 30.0
+
+
+@contextmanager
+def participant_creation_lock(path: Path = PARTICIPANT_LOCK_PATH,
+                              timeout_s: float = PARTICIPANT_LOCK_TIMEOUT_S) -> Iterator[bool]:
+    """Hold the machine-wide lock under which the product's processes create their DDS participants; yields
+    whether it was acquired (after ``timeout_s`` the caller goes on without it: a stuck holder must not stop
+    the robot's nodes from starting). The kernel releases the lock of a process that dies."""
+    with open(path, "a") as handle:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    yield False
+                    return
+                time.sleep(0.01)
+        try:
+            yield True
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def make_executor(context: Context | None = None) -> Executor:
@@ -50,7 +88,9 @@ def make_executor(context: Context | None = None) -> Executor:
 
 
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Create the node with ``make_node`` and spin it until SIGINT/SIGTERM; returns a process exit code.
+    """Create the node with ``make_node`` (under :func:`participant_creation_lock`), call its ``on_start()``
+    if it has one (the slow rest of its start-up, outside the lock), and spin it until SIGINT/SIGTERM; returns
+    a process exit code.
 
     An :class:`~ibvs_core.errors.IbvsInputError` while creating the node (a bad calibration or scenario
     file, a parameter outside its choices: the product's input errors name the bad item) or a parameter out
@@ -74,8 +114,13 @@ def run_nodes(makers: Sequence[Callable[[], Node]], args: Sequence[str] | None =
     try:
         try:
             executor = make_executor()
-            for make_node in makers:
-                nodes.append(make_node())
+            with participant_creation_lock():
+                for make_node in makers:
+                    nodes.append(make_node())
+            for node in nodes:
+                on_start = getattr(node, "on_start", None)
+                if on_start is not None:
+                    on_start()
         except (IbvsInputError, ParameterException) as exc:
             print(f"start-up failed: {exc}", file=sys.stderr, flush=True)
             return STARTUP_ERROR_EXIT_CODE

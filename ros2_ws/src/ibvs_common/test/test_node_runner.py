@@ -9,7 +9,12 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
-from ibvs_common.node_runner import EXECUTOR_VARIABLE, PROFILE_DIR_VARIABLE, make_executor
+from ibvs_common.node_runner import (
+    EXECUTOR_VARIABLE,
+    PROFILE_DIR_VARIABLE,
+    make_executor,
+    participant_creation_lock,
+)
 from ibvs_core.errors import IbvsInputError
 from ibvs_testing import wait_until
 
@@ -57,3 +62,29 @@ def test_a_node_answers_a_message_under_either_executor_and_writes_its_profile(r
         assert process.wait(timeout=20) == 0
     assert [p.name.split(".")[0] for p in tmp_path.glob("*.prof")] == ["relay"]
     assert os.path.getsize(next(tmp_path.glob("*.prof"))) > 0
+
+
+def test_participant_creation_is_serialized_by_the_lock_and_a_stuck_holder_only_delays_it(tmp_path):
+    import threading
+    import time
+
+    lock = tmp_path / "participant.lock"
+    events = []
+
+    def second_process():
+        with participant_creation_lock(lock, timeout_s=5.0) as acquired:
+            events.append(("second in", acquired, time.monotonic()))
+
+    with participant_creation_lock(lock) as acquired:
+        assert acquired
+        other = threading.Thread(target=second_process)
+        other.start()
+        time.sleep(0.2)
+        assert not events, "a second creator waits while the first holds the lock"
+        released = time.monotonic()
+    other.join(5.0)
+    assert events and events[0][1] and events[0][2] >= released
+    with participant_creation_lock(lock):
+        started = time.monotonic()
+        with participant_creation_lock(lock, timeout_s=0.1) as acquired:
+            assert not acquired and time.monotonic() - started >= 0.1, "gives up after its timeout, and goes on"

@@ -136,11 +136,16 @@ class ScaraDriverNode(DriverCommands, Node):
                                         name="scara_sim",
                                         daemon=True)
         self._thread.start()
+        self._scenario_path = path
+
+    def on_start(self) -> None:
+        """Wait for the simulation thread's world (PyBullet and the render worker take a second or more); the
+        node runner calls it after the process's nodes exist, outside its participant-creation lock."""
         world = self._world_ready.get()
         if isinstance(world, BaseException):
             raise world
         self.world = world
-        self.get_logger().info(f"scenario {self.scenario.name} ({path}), {self.time_mode}, "
+        self.get_logger().info(f"scenario {self.scenario.name} ({self._scenario_path}), {self.time_mode}, "
                                f"renderer {self.world.renderer}")
 
     def _create_interfaces(self) -> None:
