@@ -52,7 +52,7 @@ PROFILE_DIR_VARIABLE = "IBVS_PROFILE_DIR"
 STARTUP_ERROR_EXIT_CODE = 2
 EXECUTOR_VARIABLE = "IBVS_EXECUTOR"
 EXECUTORS = ("events", "single")
-PARTICIPANT_LOCK_PATH = Path(tempfile.gettempdir()) / "ibvs_dds_participant.lock"
+PARTICIPANT_LOCK_PATH = Path(tempfile.gettempdir()) / f"ibvs_dds_participant.{os.getuid()}.lock"
 PARTICIPANT_LOCK_TIMEOUT_S = 30.0
 
 
@@ -61,8 +61,14 @@ def participant_creation_lock(path: Path = PARTICIPANT_LOCK_PATH,
                               timeout_s: float = PARTICIPANT_LOCK_TIMEOUT_S) -> Iterator[bool]:
     """Hold the machine-wide lock under which the product's processes create their DDS participants; yields
     whether it was acquired (after ``timeout_s`` the caller goes on without it: a stuck holder must not stop
-    the robot's nodes from starting). The kernel releases the lock of a process that dies."""
-    with open(path, "a") as handle:
+    the robot's nodes from starting, nor may a lock file it cannot open). The kernel releases the lock of a
+    process that dies."""
+    try:
+        handle = open(path, "a")
+    except OSError:
+        yield False
+        return
+    with handle:
         deadline = time.monotonic() + timeout_s
         while True:
             try:

@@ -88,3 +88,5 @@ def test_participant_creation_is_serialized_by_the_lock_and_a_stuck_holder_only_
         started = time.monotonic()
         with participant_creation_lock(lock, timeout_s=0.1) as acquired:
             assert not acquired and time.monotonic() - started >= 0.1, "gives up after its timeout, and goes on"
+    with participant_creation_lock(tmp_path / "missing" / "participant.lock") as acquired:
+        assert not acquired, "a lock file that cannot be opened does not stop a node from starting"
