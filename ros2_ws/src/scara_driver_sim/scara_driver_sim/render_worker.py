@@ -8,7 +8,9 @@ process, so images are the same as rendered by one process (tests/test_world.py 
 
 The worker is ``python -m scara_driver_sim.render_worker FD`` (a plain child process: no re-import of the
 parent's main module, whatever started it), talking over a socket pair; it ends when the socket closes (the
-world closed, or the parent died).
+world closed, or the parent died). A worker that does not report ready within ``READY_TIMEOUT_S``, or does not
+answer a frame within ``FRAME_TIMEOUT_S``, is killed and the caller gets a ``RuntimeError`` naming it, instead
+of a driver that hangs without a word.
 """
 from __future__ import annotations
 
@@ -24,6 +26,9 @@ from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import Scenario
 
 JOIN_TIMEOUT_S = 5.0
+READY_TIMEOUT_S = 120.0
+FRAME_TIMEOUT_S = 30.0
+WORKER_COMMAND = (sys.executable, "-m", "scara_driver_sim.render_worker")
 
 
 @dataclass(frozen=True)
@@ -60,18 +65,25 @@ class RenderWorker:
 
     def __init__(self, scenario: Scenario, renderer: str, kinematics: ScaraKinematics) -> None:
         ours, theirs = socket.socketpair()
-        self._process = subprocess.Popen([sys.executable, "-m", "scara_driver_sim.render_worker",
-                                          str(theirs.fileno())], pass_fds=(theirs.fileno(),))
+        self._process = subprocess.Popen([*WORKER_COMMAND, str(theirs.fileno())], pass_fds=(theirs.fileno(),))
         theirs.close()
         self._connection = Connection(ours.detach())
         try:
             self._connection.send((scenario, renderer, kinematics))
+            self._wait_for_answer(READY_TIMEOUT_S, "report ready")
             self.renderer = self._connection.recv()
         except (EOFError, OSError) as exc:
             self._connection.close()
             raise RuntimeError(f"the render worker ended before it was ready (exit code "
                                f"{self._process.wait(JOIN_TIMEOUT_S)})") from exc
         self._shape = (scenario.camera.height, scenario.camera.width, 3)
+
+    def _wait_for_answer(self, timeout_s: float, what: str) -> None:
+        if not self._connection.poll(timeout_s):
+            self._connection.close()
+            self._process.kill()
+            self._process.wait()
+            raise RuntimeError(f"the render worker did not {what} within {timeout_s:g} s; it was stopped")
 
     def start(self, state: SceneState) -> None:
         """Begin rendering the view of ``state``; :meth:`result` returns the image."""
@@ -80,6 +92,7 @@ class RenderWorker:
     def result(self) -> np.ndarray:
         """The image (HxWx3 uint8) asked for by the last :meth:`start`."""
         image = np.empty(self._shape, dtype=np.uint8)
+        self._wait_for_answer(FRAME_TIMEOUT_S, "answer a frame")
         self._connection.recv_bytes_into(memoryview(image).cast("B"))
         return image
 

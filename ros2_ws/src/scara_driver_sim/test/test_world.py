@@ -1,10 +1,12 @@
 """The PyBullet world: kinematics match the model, images obey the pinhole model, grasping, determinism."""
 import dataclasses
+import sys
 
 import cv2
 import numpy as np
 import pytest
 
+from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import invert_transform
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import CameraSpec, PathSpec, Scenario
@@ -174,3 +176,16 @@ def test_the_right_camera_rendered_by_a_second_process_gives_the_same_images_and
         one.close()
         two.close()
     assert worker.poll() == 0, "the worker process ended with the world"
+
+
+def test_a_render_worker_that_never_reports_ready_is_stopped_with_an_error(monkeypatch):
+    import time
+
+    from scara_driver_sim import render_worker
+
+    monkeypatch.setattr(render_worker, "WORKER_COMMAND", (sys.executable, "-c", "import time; time.sleep(60)"))
+    monkeypatch.setattr(render_worker, "READY_TIMEOUT_S", 0.5)
+    started = time.monotonic()
+    with pytest.raises(RuntimeError, match="did not report ready within 0.5 s"):
+        render_worker.RenderWorker(ROUND, "tiny", ScaraKinematics())
+    assert time.monotonic() - started < 10.0
