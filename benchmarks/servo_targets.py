@@ -8,8 +8,9 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   1.0 px held 0.5 s, of the mean point error and of the max point error (with image noise the max of
   eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
   320x240);
-- ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS (lockstep
-  640x480; realtime 320x240 with the CA filter, the circle also without the latency compensation, to compare);
+- ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS of the
+  measured features and from ground truth, and the measurement error (lockstep 640x480; realtime 320x240 with
+  the CA filter, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
   ArUco and round part (lockstep 320x240, EKF or ``--pick-estimator``): success rate (ground truth: placed within 2 mm and 2 deg,
@@ -43,6 +44,7 @@ from ibvs_controller.setpoint import load_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.table1 import scenario_path, trial_scenario
 from ibvs_experiments.trial_metrics import (
+    ground_truth_figures,
     json_ready,
     overshoot_fraction,
     series_errors,
@@ -151,7 +153,8 @@ def run(trial: Trial, index: int, out: Path, domains: range, renderer: str) -> T
     trial.result = figures(trial, report, folder) | {"wall_s": time.monotonic() - started}
     print(f"  {trial.group:8s} {trial.label:45s} seed {trial.seed}: "
           + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in trial.result.items()
-                      if k in ("success", "settling_s", "overshoot_pct", "tracking_rms_px", "grasp_s", "misalignment_mm")),
+                      if k in ("success", "settling_s", "overshoot_pct", "tracking_rms_px", "tracking_rms_true_px",
+                               "grasp_s", "misalignment_mm")),
           flush=True)
     return trial
 
@@ -181,9 +184,13 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
                 "joint_limit_violations": report.get("joint_limit_violations")}
     tracking = tracking_figures(times, max_errors, mean_errors, 1.5) if times.size else None
     rms = None if tracking is None else tracking.tracking_rms_px
+    convergence = None if tracking is None else tracking.convergence_time_s
+    truth = {}
+    if "true_feature_pixels" in series:
+        truth = ground_truth_figures(series["t"], series["true_feature_pixels"], series["feature_pixels"],
+                                     setpoint.left, setpoint.right, report.get("mode", "stereo"), convergence)
     return {"success": rms is not None and report.get("joint_limit_violations") == 0, "tracking_rms_px": rms,
-            "convergence_s": None if tracking is None else tracking.convergence_time_s,
-            "joint_limit_violations": report.get("joint_limit_violations")}
+            **truth, "convergence_s": convergence, "joint_limit_violations": report.get("joint_limit_violations")}
 
 
 def _stat(values: list) -> str:
@@ -203,7 +210,8 @@ def summary(trials: list[Trial]) -> dict:
         result[group] = {}
         print(f"\n{group}")
         for label, results in labels.items():
-            keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "convergence_s", "grasp_s",
+            keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "tracking_rms_true_px",
+                                "measurement_error_rms_px", "measurement_bias_px", "convergence_s", "grasp_s",
                                 "attempts", "misalignment_mm", "placement_mm", "placement_deg") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"

@@ -46,15 +46,17 @@ from ibvs_common.scheduling import SchedulingError, cpu_latency_in_force
 from ibvs_common.stamps import stamp_key, stamp_to_seconds
 from ibvs_controller.setpoint import load_setpoint, save_setpoint
 from ibvs_core.files import write_atomically
-from ibvs_experiments.sim_setpoint import save_scenario_calibration, scenario_setpoint
+from ibvs_experiments.sim_setpoint import GroundTruthView, save_scenario_calibration, scenario_setpoint
 from ibvs_experiments.trial_metrics import (
     complete_frames,
+    ground_truth_figures,
     json_ready,
     measured_point_errors,
     proportional_lag_px,
     tracking_figures,
 )
 from scara_description.kinematics import ScaraKinematics
+from scara_description.stereo_rig import StereoRig
 from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
 
@@ -228,15 +230,19 @@ class Monitor:
         yaw relative to the part's (deg; the set-points align the flange's x axis with the part's)."""
         from scara_description.urdf import TOOL_LENGTH
 
-        earlier = [t for t in self.target_poses if t <= stamp + 1e-9]
-        q = self.joints_at(stamp)
-        if not earlier or not np.isfinite(q).all():
+        pose, q = self.target_pose_at(stamp), self.joints_at(stamp)
+        if pose is None or not np.isfinite(q).all():
             return None
-        x, y, yaw = self.target_poses[max(earlier)]
+        x, y, yaw = pose
         flange = ScaraKinematics().forward(q)
         tip = flange @ np.array([0.0, 0.0, TOOL_LENGTH, 1.0])
         relative_yaw = (math.atan2(flange[1, 0], flange[0, 0]) - yaw + math.pi) % (2.0 * math.pi) - math.pi
         return 1e3 * math.hypot(tip[0] - x, tip[1] - y), math.degrees(relative_yaw)
+
+    def target_pose_at(self, stamp: float) -> tuple[float, float, float] | None:
+        """The part's ground-truth table pose ``(x, y, yaw)`` in the last frame stamped at or before ``stamp``."""
+        earlier = [t for t in self.target_poses if t <= stamp + 1e-9]
+        return self.target_poses[max(earlier)] if earlier else None
 
     def _on_joints(self, msg) -> None:
         self.sim_time = stamp_to_seconds(msg.header.stamp)
@@ -521,9 +527,13 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     pixels = measured_pixels(monitor, selected, setpoint.count)
     measured_max, measured_mean = measured_point_errors(pixels, setpoint.left, setpoint.right, args.mode)
     figures = tracking_figures(*complete_frames(steps[:, 0] - enabled_at, measured_max, measured_mean), args.converge_px)
+    view = GroundTruthView(spec)
+    true_pixels = true_feature_pixels(monitor, view, selected, setpoint.count)
+    truth = ground_truth_figures(steps[:, 0] - enabled_at, true_pixels, pixels, setpoint.left, setpoint.right,
+                                 args.mode, figures.convergence_time_s)
     depth = float(np.median(monitor.depths[-100:])) if monitor.depths else float("nan")
     gain = float(np.median(steps[:, 3])) if len(steps) else float("nan")
-    report |= figures.as_dict() | {
+    report |= figures.as_dict() | truth | {
         "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
         "dead_nodes": pipeline.dead(), "steps": len(steps), "duration_s": args.duration,
         "metric_window_end_s": None if not np.isfinite(window_end) else window_end - enabled_at,
@@ -537,6 +547,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
                    "mean_point_error_px": measured_mean.round(3).tolist(),
                    "servoed_max_point_error_px": steps[:, 1].round(3).tolist(),
                    "servoed_mean_point_error_px": steps[:, 2].round(3).tolist(),
+                   "true_feature_pixels": true_pixels.round(3).tolist(),
                    **_step_series(monitor, selected, pixels)}}
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
@@ -552,14 +563,21 @@ def measured_pixels(monitor: Monitor, selected: list[int], count: int) -> np.nda
     return np.array([np.full((count, 4), np.nan) if p is None else p for p in pixels]).reshape(-1, count, 4)
 
 
+def true_feature_pixels(monitor: Monitor, view: GroundTruthView, selected: list[int], count: int) -> np.ndarray:
+    """The true (ground-truth) feature pixels of the frames of the ``selected`` servo steps, from the part's
+    pose and the joints of each frame's stamp; NaN where either did not reach the runner."""
+    stamps = [monitor.steps[k][0] for k in selected]
+    poses = [(monitor.target_pose_at(t), monitor.joints_at(t)) for t in stamps]
+    return np.array([view.part_pixels(q, pose) if pose is not None and np.isfinite(q).all()
+                     else np.full((count, 4), np.nan) for pose, q in poses]).reshape(-1, count, 4)
+
+
 def _step_series(monitor: Monitor, selected: list[int], pixels: np.ndarray) -> dict:
     """Joint positions and velocities, measured feature pixels (u_l, v_l, u_r, v_r per feature) and the camera
     twist (left rectified camera, from forward kinematics) at the ``selected`` servo steps."""
     if not selected:
         return {}
     from ibvs_controller.total_jacobian import flange_to_camera_twist
-    from scara_description.stereo_rig import StereoRig
-
     kinematics = ScaraKinematics()
     joints = np.array([monitor.joints_at(monitor.steps[k][0]) for k in selected])
     velocities = np.array([monitor.step_velocities[k] for k in selected])
@@ -574,9 +592,15 @@ def print_track(report: dict) -> None:
     """The tracking figures on stdout."""
     rms = report.get("tracking_rms_px")
     print(f"  convergence {report.get('convergence_time_s')} s (band {report.get('band_px', float('nan')):.2f} px), "
-          f"tracking RMS {'n/a' if rms is None else f'{rms:.2f}'} px, max {report.get('tracking_max_px')} px; "
+          f"tracking RMS {'n/a' if rms is None else f'{rms:.2f}'} px, max {report.get('tracking_max_px')} px "
+          f"(ground truth: RMS {_px(report.get('tracking_rms_true_px'))} px, measurement error "
+          f"{_px(report.get('measurement_error_rms_px'))} px RMS); "
           f"proportional lag f v/(Z lambda) = {report.get('proportional_lag_px', float('nan')):.1f} px "
           f"(Z {report.get('feature_depth_m', float('nan')):.3f} m)")
+
+
+def _px(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.2f}"
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -70,44 +70,69 @@ def save_scenario_calibration(scenario: Scenario, folder: Path) -> dict[str, str
     return {name: str(path.resolve()) for name, path in paths.items()}
 
 
+class GroundTruthView:
+    """What the scenario's stereo rig sees, from ground truth: the (rectified) pixels of world points with the
+    SCARA at joints ``q``, through the ideal cameras the simulator renders with (their distortion included)."""
+
+    def __init__(self, scenario: Scenario, source: str = "") -> None:
+        self.scenario = scenario
+        self.rig = scenario_rig(scenario)
+        self.kinematics = ScaraKinematics()
+        calibration, extrinsics = scenario_calibration(scenario)
+        self.rectifier = StereoRectifier(calibration, calibration, extrinsics)
+        self.source = source
+
+    def setpoint(self, q: np.ndarray, world_points: np.ndarray, model: str) -> SetPoint:
+        """The features of ``world_points`` (N x 3, base frame) seen with the SCARA at ``q``, as a set-point."""
+        left, right, in_left = self._project(q, world_points)
+        return SetPoint(left=left, right=right, points=in_left @ self.rectifier.left_rotation.T, target_model=model,
+                        calibration_id=self.rectifier.pair_id, source=self.source)
+
+    def part_pixels(self, q: np.ndarray, part_pose: tuple[float, float, float]) -> np.ndarray:
+        """The rectified pixels (features x 4: u_l, v_l, u_r, v_r) of the scenario's part at table pose
+        ``(x, y, yaw)`` with the SCARA at ``q``."""
+        left, right, _ = self._project(q, part_world_points(self.scenario.part, *part_pose))
+        return np.hstack([left, right])
+
+    def _project(self, q: np.ndarray, world_points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        flange = self.kinematics.forward(q)
+        spec, camera = self.scenario.camera, self.rig.camera
+        pixels, in_left = [], None
+        for side, mount in (("left", self.rig.flange_to_left), ("right", self.rig.flange_to_right)):
+            world_to_camera = invert_transform(flange @ mount)
+            points = world_points @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
+            in_left = points if side == "left" else in_left
+            raw = camera.project(points) if not any(spec.distortion) else _distorted(points, camera.matrix,
+                                                                                       spec.distortion)
+            pixels.append(self.rectifier.rectify_points(side, raw))
+        return pixels[0], pixels[1], in_left
+
+
+def part_world_points(model: str, x: float, y: float, yaw: float) -> np.ndarray:
+    """The feature points (N x 3, base frame) of a part of ``model`` lying on the table at ``(x, y, yaw)``."""
+    pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
+    return part_features(model).points @ pose[:3, :3].T + pose[:3, 3]
+
+
 def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, SetPoint, dict, np.ndarray]:
     """Pick set-point, place set-point (on the fixture's marker), controller parameters and servo joints."""
     scenario = load_scenario(scenario_path)
     kinematics = ScaraKinematics()
-    spec = scenario.camera
-    rig = scenario_rig(scenario)
-    camera, k = rig.camera, rig.camera.matrix
-    calibration, extrinsics = scenario_calibration(scenario)
-    rectifier = StereoRectifier(calibration, calibration, extrinsics)
+    view = GroundTruthView(scenario, source=f"ground truth of {scenario_path.name}")
     elbow_up = scenario.robot_start[1] >= 0.0
-    rig_offset = rig.flange_to_rig[:3, 3]
-
-    def features_from(q: np.ndarray, world_points: np.ndarray, model: str) -> SetPoint:
-        flange = kinematics.forward(q)
-        pixels, in_left = [], None
-        for side, mount in (("left", rig.flange_to_left), ("right", rig.flange_to_right)):
-            world_to_camera = invert_transform(flange @ mount)
-            points = world_points @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
-            in_left = points if side == "left" else in_left
-            raw = camera.project(points) if not any(spec.distortion) else _distorted(points, k, spec.distortion)
-            pixels.append(rectifier.rectify_points(side, raw))
-        return SetPoint(left=pixels[0], right=pixels[1], points=in_left @ rectifier.left_rotation.T,
-                        target_model=model, calibration_id=rectifier.pair_id,
-                        source=f"ground truth of {scenario_path.name}")
-
+    rig_offset = view.rig.flange_to_rig[:3, 3]
     x, y, yaw = PartTrajectory(scenario).pose(0.0)
     features = part_features(scenario.part).points
     flange_height = float(features[:, 2].max()) + TOOL_LENGTH + CONTACT_GAP + clearance
     flange_rotation = rot_z(yaw) @ np.diag([1.0, -1.0, -1.0])
     flange_xy = np.array([x, y, 0.0]) - flange_rotation @ rig_offset
     q_servo = kinematics.inverse(np.array([flange_xy[0], flange_xy[1], flange_height]), yaw, elbow_up=elbow_up)
-    part_pose = homogeneous(rot_z(yaw), np.array([x, y, 0.0]))
-    pick = features_from(q_servo, features @ part_pose[:3, :3].T + part_pose[:3, 3], scenario.part)
+    pick = view.setpoint(q_servo, part_world_points(scenario.part, x, y, yaw), scenario.part)
     fx, fy, fyaw = scenario.fixture
     q_place = kinematics.inverse(np.array([fx, fy, flange_height]), fyaw, elbow_up=elbow_up)
     marker_pose = fixture_marker_pose(scenario)
     marker_points = part_features("aruco").points @ marker_pose[:3, :3].T + marker_pose[:3, 3]
-    place = features_from(q_place, marker_points, "aruco")
+    place = view.setpoint(q_place, marker_points, "aruco")
     parameters = {"grasp_offset": [float(rig_offset[0]), float(rig_offset[1]), float(clearance)],
                   "place_joints": [float(v) for v in q_place + COARSE_APPROACH_ERROR]}
     return pick, place, parameters, q_servo

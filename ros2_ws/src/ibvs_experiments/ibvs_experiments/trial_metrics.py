@@ -13,6 +13,11 @@
   not below half the initial max point error (the error did not come down: no convergence at all).
 - Tracking error: RMS (over frames from ``t_c`` on) of the mean point error, and the max of the max
   point error over the same frames.
+- Tracking error from ground truth: the same RMS of the mean point error, over the same frames, of the *true*
+  features (the part's feature points projected from the part's and the cameras' true poses through the
+  ideal cameras), and the RMS per image coordinate of the measurement error (measured - true): the
+  measured tracking error is the true one plus what the renderer's sampling, the image noise and the
+  tracker add.
 - Settling time (the fast-servo benchmark's convergence): the first time from which the max point error
   stays at or below a fixed threshold for ``hold_s``. Overshoot: how far the feature error vector goes
   past the goal, ``max_t max(0, -e(t) . e(0) / |e(0)|) / |e(0)|``.
@@ -101,6 +106,28 @@ def _first_held(times: np.ndarray, inside: np.ndarray, hold_s: float) -> int:
     """Index of the first sample from which ``inside`` holds for ``hold_s`` (``times.size`` if none)."""
     return next((k for k in range(times.size) if times[k] + hold_s <= times[-1]
                  and inside[k:np.searchsorted(times, times[k] + hold_s, side="right")].all()), times.size)
+
+
+def ground_truth_figures(times: np.ndarray, true_pixels: np.ndarray, pixels: np.ndarray, setpoint_left: np.ndarray,
+                         setpoint_right: np.ndarray, mode: str, convergence_time_s: float | None) -> dict:
+    """Tracking RMS of the true features and RMS and mean (bias) of the measurement error per image coordinate,
+    over the frames from ``convergence_time_s`` on in which every feature was measured; both arrays frames x
+    features x 4 (u_l, v_l, u_r, v_r). ``None`` figures without a convergence time or such frames."""
+    none = {"tracking_rms_true_px": None, "measurement_error_rms_px": None, "measurement_bias_px": None}
+    times = np.asarray(times, float)
+    if convergence_time_s is None or not times.size:
+        return none
+    count = len(setpoint_left)
+    true_pixels, pixels = (np.asarray(a, float).reshape(len(times), count, 4) for a in (true_pixels, pixels))
+    columns = slice(0, 2) if mode == "mono" else slice(0, 4)
+    errors = (pixels - true_pixels)[:, :, columns].reshape(len(times), -1)
+    frames = (times >= convergence_time_s) & np.isfinite(errors).all(axis=1)
+    if not frames.any():
+        return none
+    _, true_mean = measured_point_errors(true_pixels[frames], setpoint_left, setpoint_right, mode)
+    return {"tracking_rms_true_px": float(np.sqrt(np.mean(np.square(true_mean)))),
+            "measurement_error_rms_px": float(np.sqrt(np.mean(np.square(errors[frames])))),
+            "measurement_bias_px": float(np.linalg.norm(errors[frames].mean(axis=0)) / np.sqrt(errors.shape[1]))}
 
 
 def settling_time(times: np.ndarray, max_errors: np.ndarray, threshold_px: float, hold_s: float = HOLD_S) -> float | None:

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from ibvs_experiments.trial_metrics import (
+    ground_truth_figures,
     json_ready,
     measured_point_errors,
     overshoot_fraction,
@@ -67,6 +68,26 @@ def test_proportional_lag_and_strict_json():
     text = json.dumps(json_ready({"a": float("nan"), "b": [np.float64(1.5), np.int64(2), float("inf")]}),
                       allow_nan=False)
     assert json.loads(text) == {"a": None, "b": [1.5, 2, None]}
+
+
+def test_ground_truth_figures_split_the_measured_error_into_true_tracking_and_measurement_error():
+    """True features 0.3 px off the set-point along u, measured ones jittering +-0.4 px along v around them with
+    a 0.1 px bias along u: the true RMS is 0.3, the measurement error's RMS and bias come out per coordinate,
+    frames before convergence and frames with a missing feature are left out."""
+    setpoint = np.array([[100.0, 100.0], [140.0, 100.0]])
+    times = np.arange(0.0, 4.0, 1 / 30)
+    true = np.tile(np.hstack([setpoint + [0.3, 0.0], setpoint + [0.3, 0.0]]), (len(times), 1, 1))
+    true[times < 1.0] += 20.0
+    jitter = np.where(np.arange(len(times)) % 2 == 0, 0.4, -0.4)[:, None, None]
+    measured = true.copy()
+    measured[:, :, [0, 2]] += 0.1
+    measured[:, :, [1, 3]] += jitter
+    measured[-1, 0, 0] = np.nan
+    figures = ground_truth_figures(times, true, measured, setpoint, setpoint, "stereo", 1.0)
+    assert figures["tracking_rms_true_px"] == pytest.approx(0.3)
+    assert figures["measurement_error_rms_px"] == pytest.approx(np.sqrt((0.1 ** 2 + 0.4 ** 2) / 2), rel=1e-3)
+    assert figures["measurement_bias_px"] == pytest.approx(np.sqrt(0.1 ** 2 / 2), abs=0.01)
+    assert ground_truth_figures(times, true, measured, setpoint, setpoint, "stereo", None)["tracking_rms_true_px"] is None
 
 
 def test_record_topics_expand_default_and_the_recorder_is_stopped_last():
