@@ -28,6 +28,7 @@ class TargetConfigError(IbvsInputError):
 
 EDGE_SAMPLES = 24
 EDGE_STEP = 0.25
+EDGE_WINDOW = 6
 EDGE_FRACTIONS = np.linspace(0.15, 0.85, EDGE_SAMPLES)
 NEXT_CORNER = [1, 2, 3, 0]
 PREVIOUS_CORNER = [3, 0, 1, 2]
@@ -44,9 +45,12 @@ def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.
     """Corners of a dark quadrilateral as intersections of lines fitted to its four edges.
 
     OpenCV's corner refinement treats a marker corner like a chessboard saddle and is biased by ~1 px on
-    the marker's L-shaped outer corners; edges measured along their normals (the strongest intensity
-    step, parabola-interpolated, at 24 points per edge, in one ``remap``) and intersected are not.
-    Returns the input corners where an edge cannot be measured.
+    the marker's L-shaped outer corners; edges measured along their normals and intersected are not. Each
+    edge point is the centroid of the intensity gradient's part above half its peak, within
+    ``EDGE_WINDOW`` samples of the peak (24 points per edge, profiles sampled in one ``remap``): on a
+    blurred or area-sampled edge, as a real camera gives, the linearly interpolated profile's gradient is
+    flat across each pixel, so its peak alone only tells which pixel the edge is in (~0.4 px RMS on a
+    blurred square, 0.1 px with the centroid). Returns the input corners where an edge cannot be measured.
     """
     starts, ends = corners, corners[NEXT_CORNER]
     spans = ends - starts
@@ -62,12 +66,14 @@ def refine_quad_corners(grey: np.ndarray, corners: np.ndarray, reach: float = 3.
     gradient[..., 1:-1] = (profiles[..., 2:] - profiles[..., :-2]) / 2.0
     gradient[..., 0], gradient[..., -1] = profiles[..., 1] - profiles[..., 0], profiles[..., -1] - profiles[..., -2]
     np.abs(gradient, out=gradient)
-    peak = np.clip(np.argmax(gradient, axis=2), 1, offsets.size - 2)
-    left, centre, right = (gradient[EDGE_INDEX, SAMPLE_INDEX, peak + k] for k in (-1, 0, 1))
-    curvature = left - 2.0 * centre + right
-    shift = np.where(curvature != 0.0, 0.5 * (left - right) / np.where(curvature != 0.0, curvature, 1.0), 0.0)
-    usable = (centre >= 8.0) & (np.abs(shift) <= 1.0)
-    positions = bases + ((offsets[peak] + shift * EDGE_STEP)[..., None]) * normals[:, None, :]
+    peak_index = np.argmax(gradient, axis=2)
+    peak = np.take_along_axis(gradient, peak_index[..., None], axis=2)
+    window = np.abs(np.arange(offsets.size) - peak_index[..., None]) <= EDGE_WINDOW
+    weights = np.where(window, np.clip(gradient - 0.5 * peak, 0.0, None), 0.0)
+    total = weights.sum(axis=2)
+    usable = (peak[..., 0] >= 8.0) & (total > 0.0)
+    offset = (weights * offsets).sum(axis=2) / np.where(usable, total, 1.0)
+    positions = bases + offset[..., None] * normals[:, None, :]
     points, directions = np.empty((4, 2)), np.empty((4, 2))
     for edge in range(4):
         edge_points = positions[edge][usable[edge]]

@@ -6,7 +6,7 @@ import pytest
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import sharpen, wavelet_denoise
-from feature_tracker.targets import BlobTarget, TargetConfigError, make_target
+from feature_tracker.targets import BlobTarget, TargetConfigError, make_target, refine_quad_corners
 from scara_description.transforms import invert_transform
 from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld
@@ -41,6 +41,34 @@ def test_features_are_found_in_model_order_at_their_true_pixels(part, tolerance,
                                               MatchingSettings())
     assert features.valid.all() and not reasons
     np.testing.assert_allclose(features.points, points, atol=2e-3)
+
+
+def blurred_square(corners, rng, supersampling=8, blur_px=0.8, size=(120, 160)):
+    """A dark quadrilateral as a camera sees it: each pixel the mean over its area (``supersampling``^2
+    samples), then a Gaussian lens blur and 1 grey level of noise. Pixel (0, 0) is centred at (0, 0)."""
+    k, (h, w) = supersampling, size
+    fine = np.full((h * k, w * k), 230, np.uint8)
+    vertices = ((corners + 0.5) * k - 0.5).reshape(-1, 1, 2)
+    cv2.fillPoly(fine, [np.round(vertices * 16).astype(np.int32)], 10, shift=4)
+    image = cv2.GaussianBlur(fine.reshape(h, k, w, k).mean(axis=(1, 3)), (0, 0), blur_px)
+    return np.clip(np.rint(image + rng.normal(0.0, 1.0, image.shape)), 0, 255).astype(np.float32)
+
+
+def test_marker_corners_are_sub_pixel_on_blurred_area_sampled_edges():
+    """On edges that span a few pixels (a real lens and sensor), the edge fit is not quantized to the pixel
+    in which the gradient peaks: corners of nearly axis-aligned squares at random sub-pixel positions within
+    0.15 px RMS (the gradient-peak estimator it replaced: 0.38 px)."""
+    rng = np.random.default_rng(1)
+    errors = []
+    for _ in range(60):
+        angle = np.radians(rng.uniform(-3.0, 3.0))
+        rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        corners = np.array([[-25.0, -25.0], [25.0, -25.0], [25.0, 25.0], [-25.0, 25.0]]) @ rotation.T + \
+            np.array([80.0, 60.0]) + rng.uniform(-0.5, 0.5, 2)
+        start = corners + rng.normal(0.0, 0.7, corners.shape)
+        errors.append(refine_quad_corners(blurred_square(corners, rng), start) - corners)
+    errors = np.array(errors)
+    assert np.sqrt(np.mean(errors ** 2)) < 0.15 and np.abs(errors).max() < 0.6, np.sqrt(np.mean(errors ** 2))
 
 
 @pytest.mark.parametrize("part", ["aruco", "round_part"])
