@@ -1,11 +1,13 @@
 """Exact pinhole rendering with PyBullet: OpenGL matrices from intrinsics, lens distortion, noise.
 
-PyBullet's renderers do not map normalized device coordinates onto the W x H pixel grid the way the
-pinhole model needs: measured here against the centroids of rendered discs (tests/test_world.py), both
-scale NDC as if the image were (W + 1) x (H + 1) pixels, and need the principal point shifted by
-(0.5, 1.5) px (TinyRenderer) or (1.0, 1.0) px (EGL); with both corrections the rendered features sit
-within 0.15 px of their projections. Images follow the OpenCV convention: pixel (0, 0) is the centre of
-the top-left pixel.
+PyBullet's renderers map normalized device coordinates onto the W x H pixel grid, and sample each pixel at
+its corner (TinyRenderer, rows counted from the bottom) or at its centre (EGL, OpenGL's convention); in the
+OpenCV convention used here (pixel (0, 0) is the centre of the top-left pixel) the principal point is
+shifted by (0, 1) px (TinyRenderer) or (0.5, 0.5) px (EGL). Checked against the centroids of rendered discs
+and the corners of rendered squares at 320x240 and 640x480 (within 0.03 px of their projections,
+tests/test_world.py). EGL misplaces the features of images larger than 1024 x 768 by up to 0.7 px
+(measured at 1088 x 816 and 1280 x 960), so ``auto`` renders those with TinyRenderer. The near plane sits
+at 5 cm: at 1 cm EGL's depth buffer merged a 0.1 mm thick mark with the face it lies on, 27 cm away.
 """
 from __future__ import annotations
 
@@ -13,7 +15,8 @@ import numpy as np
 
 from scara_description.camera import PinholeCamera
 
-PIXEL_OFFSET = {"tiny": (0.5, 1.5), "egl": (1.0, 1.0)}
+PIXEL_OFFSET = {"tiny": (0.0, 1.0), "egl": (0.5, 0.5)}
+EGL_LARGEST_IMAGE = (1024, 768)
 
 
 def opengl_view_matrix(world_to_camera_pose: np.ndarray) -> list[float]:
@@ -23,14 +26,14 @@ def opengl_view_matrix(world_to_camera_pose: np.ndarray) -> list[float]:
     return view.T.reshape(-1).tolist()
 
 
-def opengl_projection_matrix(camera: PinholeCamera, renderer: str, near: float = 0.01,
+def opengl_projection_matrix(camera: PinholeCamera, renderer: str, near: float = 0.05,
                              far: float = 3.0) -> list[float]:
     """PyBullet projection matrix (column-major) reproducing the pinhole ``camera`` in ``renderer``."""
     offset_u, offset_v = PIXEL_OFFSET[renderer]
     w, h = camera.width, camera.height
     projection = np.array([
-        [2.0 * camera.fx / (w + 1), 0.0, 1.0 - 2.0 * (camera.cx + offset_u) / (w + 1), 0.0],
-        [0.0, 2.0 * camera.fy / (h + 1), 2.0 * (camera.cy + offset_v) / (h + 1) - 1.0, 0.0],
+        [2.0 * camera.fx / w, 0.0, 1.0 - 2.0 * (camera.cx + offset_u) / w, 0.0],
+        [0.0, 2.0 * camera.fy / h, 2.0 * (camera.cy + offset_v) / h - 1.0, 0.0],
         [0.0, 0.0, -(far + near) / (far - near), -2.0 * far * near / (far - near)],
         [0.0, 0.0, -1.0, 0.0]])
     return projection.T.reshape(-1).tolist()

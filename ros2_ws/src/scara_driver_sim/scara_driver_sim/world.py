@@ -20,13 +20,19 @@ from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, quaternion_from_matrix, rot_z
 from scara_description.urdf import scara_urdf
 from scara_driver_sim.render_worker import RenderWorker, SceneState
-from scara_driver_sim.rendering import LensDistortion, add_noise, opengl_projection_matrix, opengl_view_matrix
+from scara_driver_sim.rendering import (
+    EGL_LARGEST_IMAGE,
+    LensDistortion,
+    add_noise,
+    opengl_projection_matrix,
+    opengl_view_matrix,
+)
 from scara_driver_sim.scenario import PartTrajectory, Scenario
 
 RENDERERS = ("auto", "tiny", "egl")
 PLATE_SIZE = 0.05
 PLATE_HEIGHT = 0.004
-MARK_HEIGHT = 0.0005
+MARK_HEIGHT = 0.0001
 MARKER_CELLS = 6
 MARKER_CELL = 0.006
 DISC_RADIUS = 0.03
@@ -38,6 +44,32 @@ SUCTION_REACH = 0.012
 ARUCO_DICTIONARY = "DICT_4X4_50"
 ARUCO_ID = 0
 FIXTURE_MARKER_ID = 1
+
+
+CYLINDER_SEGMENTS = 128
+
+
+def write_cylinder_obj(path: Path, radius: float, length: float, segments: int = CYLINDER_SEGMENTS) -> Path:
+    """An exact cylinder (axis z, centred on the origin) as a Wavefront OBJ mesh with flat-shading normals.
+
+    PyBullet draws a ``GEOM_CYLINDER`` visual from the convex hull of the shape *with its 1 mm collision
+    margin*, so a rendered cylinder is ~0.8 mm wider and taller than asked (a 3 mm hole rendered 3.7-3.8 mm
+    wide); boxes keep their size. Both renderers read OBJ files (EGL does not take in-memory vertices)."""
+    angles = 2.0 * np.pi * np.arange(segments) / segments
+    ring = [(radius * math.cos(a), radius * math.sin(a)) for a in angles]
+    half = length / 2.0
+    lines = [f"v 0 0 {half:.9g}", f"v 0 0 {-half:.9g}"]
+    lines += [f"v {x:.9g} {y:.9g} {half:.9g}" for x, y in ring] + [f"v {x:.9g} {y:.9g} {-half:.9g}" for x, y in ring]
+    lines += ["vn 0 0 1", "vn 0 0 -1"] + [f"vn {math.cos(a):.9g} {math.sin(a):.9g} 0" for a in angles]
+    for k in range(segments):
+        n = (k + 1) % segments
+        top_k, top_n, bottom_k, bottom_n = 3 + k, 3 + n, 3 + segments + k, 3 + segments + n
+        side_k, side_n = 3 + k, 3 + n
+        lines += [f"f 1//1 {top_k}//1 {top_n}//1", f"f 2//2 {bottom_n}//2 {bottom_k}//2",
+                  f"f {top_k}//{side_k} {bottom_k}//{side_k} {bottom_n}//{side_n}",
+                  f"f {top_k}//{side_k} {bottom_n}//{side_n} {top_n}//{side_n}"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
 
 
 def egl_available(timeout: float = 60.0) -> bool:
@@ -104,10 +136,11 @@ class SimWorld:
         self._pb = pybullet
         self.scenario = scenario
         self.kinematics = kinematics or ScaraKinematics()
-        self.renderer = ("egl" if egl_available() else "tiny") if renderer == "auto" else renderer
+        spec = scenario.camera
+        egl_fits = spec.width <= EGL_LARGEST_IMAGE[0] and spec.height <= EGL_LARGEST_IMAGE[1]
+        self.renderer = ("egl" if egl_fits and egl_available() else "tiny") if renderer == "auto" else renderer
         if self.renderer not in ("tiny", "egl"):
             raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
-        spec = scenario.camera
         self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
         self.rig = StereoRig(camera=self.camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
         self.physics_period = 1.0 / physics_rate
@@ -168,13 +201,17 @@ class SimWorld:
             self._call("changeDynamics", self.robot_id, index, linearDamping=0.0, angularDamping=0.0,
                        jointDamping=0.0)
 
+    def _cylinder_mesh(self, radius: float, length: float) -> Path:
+        path = Path(self._urdf_dir.name) / f"cylinder_{radius * 1e6:.0f}_{length * 1e6:.0f}.obj"
+        return path if path.exists() else write_cylinder_obj(path, radius, length)
+
     def _mark_shape(self, kind: str, size: float, position: tuple[float, float, float]):
         if kind == "box":
             visual = self._call("createVisualShape", self._pb.GEOM_BOX,
                                 halfExtents=[size / 2, size / 2, MARK_HEIGHT / 2], rgbaColor=[0.03, 0.03, 0.03, 1])
         else:
-            visual = self._call("createVisualShape", self._pb.GEOM_CYLINDER, radius=size, length=MARK_HEIGHT,
-                                rgbaColor=[0.03, 0.03, 0.03, 1])
+            visual = self._call("createVisualShape", self._pb.GEOM_MESH, rgbaColor=[0.03, 0.03, 0.03, 1],
+                                fileName=str(self._cylinder_mesh(size, MARK_HEIGHT)))
         return visual, position
 
     def _build_part(self, part: str, marker_id: int = ARUCO_ID, mass: float = 0.05) -> tuple[int, float]:
@@ -195,8 +232,8 @@ class SimWorld:
                         y = (MARKER_CELLS / 2 - 0.5 - row) * MARKER_CELL
                         marks.append(self._mark_shape("box", MARKER_CELL, (x, y, PLATE_HEIGHT / 2 + MARK_HEIGHT / 2)))
         else:
-            base_visual = self._call("createVisualShape", self._pb.GEOM_CYLINDER, radius=DISC_RADIUS,
-                                     length=DISC_HEIGHT, rgbaColor=[0.8, 0.8, 0.78, 1])
+            base_visual = self._call("createVisualShape", self._pb.GEOM_MESH, rgbaColor=[0.8, 0.8, 0.78, 1],
+                                     fileName=str(self._cylinder_mesh(DISC_RADIUS, DISC_HEIGHT)))
             base_collision = self._call("createCollisionShape", self._pb.GEOM_CYLINDER, radius=DISC_RADIUS,
                                         height=DISC_HEIGHT)
             base_height = DISC_HEIGHT

@@ -10,7 +10,7 @@ from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import invert_transform
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import CameraSpec, PathSpec, Scenario
-from scara_driver_sim.world import SimWorld, egl_available, part_features
+from scara_driver_sim.world import CENTRE_HOLE_RADIUS, HOLE_RADII, SimWorld, egl_available, part_features
 
 RENDERERS = ["tiny"] + (["egl"] if egl_available() else [])
 ROUND = Scenario(name="round", part="round_part", part_start=(0.268, 0.223, 0.4))
@@ -54,13 +54,44 @@ def test_flange_link_matches_the_kinematic_model(round_world):
     round_world.reset()
 
 
-def test_rendered_images_obey_the_pinhole_model(round_world):
+def place_part_at_pixel(world, pixel):
+    """Move the part so that its centre hole is seen at ``pixel`` of the left image (on the table plane)."""
+    pose = world.camera_poses()[0]
+    ray = pose[:3, :3] @ np.linalg.solve(world.camera.matrix, np.array([pixel[0], pixel[1], 1.0]))
+    top = part_features("round_part").points[0, 2]
+    origin = pose[:3, 3] + (top - pose[2, 3]) / ray[2] * ray
+    _, orientation = world._call("getBasePositionAndOrientation", world.part_id)
+    world._call("resetBasePositionAndOrientation", world.part_id,
+                (origin[0], origin[1], world._part_centre_height), orientation)
+
+
+@pytest.mark.parametrize("pixel", [None, (280.0, 80.0), (560.0, 400.0)])
+def test_rendered_images_obey_the_pinhole_model(round_world, pixel):
+    """Hole centroids at their projections within 0.15 px in both images, in the middle of the view and near
+    its corners (a wrong scale of the pixel grid shows there)."""
+    if pixel is not None:
+        place_part_at_pixel(round_world, pixel)
     left, right = round_world.render()
     points = round_world.part_feature_points()
     for image, pose in zip((left, right), round_world.camera_poses()):
         expected = project(round_world, points, pose)
         found = dark_blob_centroids(image, expected)
-        assert np.abs(found - expected).max() < 0.25, (round_world.renderer, found - expected)
+        assert np.abs(found - expected).max() < 0.15, (round_world.renderer, found - expected)
+    round_world.reset()
+
+
+def test_rendered_holes_have_the_modelled_size(round_world):
+    """Each hole's dark area, as a radius in mm at its depth, within 0.1 mm of the model's (PyBullet's own
+    cylinders render ~0.8 mm wider)."""
+    left, _ = round_world.render()
+    pose = round_world.camera_poses()[0]
+    in_camera = round_world.part_feature_points() @ invert_transform(pose)[:3, :3].T + invert_transform(pose)[:3, 3]
+    grey = cv2.cvtColor(left, cv2.COLOR_RGB2GRAY)
+    radii = (CENTRE_HOLE_RADIUS,) + HOLE_RADII
+    for (u, v), depth, radius in zip(round_world.camera.project(in_camera), in_camera[:, 2], radii):
+        window = grey[int(v) - 20:int(v) + 21, int(u) - 20:int(u) + 21]
+        rendered = np.sqrt((window < 100).sum() / np.pi) * depth / round_world.camera.fx
+        assert abs(rendered - radius) < 1e-4, (round_world.renderer, rendered, radius)
 
 
 def test_lens_distortion_follows_the_plumb_bob_model():
