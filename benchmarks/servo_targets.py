@@ -139,15 +139,16 @@ def trial_folder(trial: Trial, out: Path) -> Path:
     return out / "runs" / trial.group / name / f"seed_{trial.seed}"
 
 
-def run(trial: Trial, index: int, out: Path, domains: range, renderer: str) -> Trial:
+def run(trial: Trial, index: int, out: Path, domains: range, renderer: str, supersampling: int | None) -> Trial:
     """Run one trial in its own folder and ROS domain; fill in its figures."""
     folder = trial_folder(trial, out)
     scenario = seeded_scenario(trial.scenario, trial.seed, folder)
     env = {**os.environ, **ros_environment(domain_id=domains[index % len(domains)], log_dir=folder / "ros_log")}
     started = time.monotonic()
+    sampling = ["--supersampling", str(supersampling)] if supersampling else []
     subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--scenario", str(scenario),
-                    "--renderer", renderer, "--out", str(folder), *trial.arguments], env=env, capture_output=True,
-                   text=True, timeout=1200)
+                    "--renderer", renderer, *sampling, "--out", str(folder), *trial.arguments], env=env,
+                   capture_output=True, text=True, timeout=1200)
     report_file = folder / "report.json"
     report = json.loads(report_file.read_text()) if report_file.is_file() else {"success": False, "error": "no report"}
     trial.result = figures(trial, report, folder) | {"wall_s": time.monotonic() - started}
@@ -242,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain-count", type=int, default=100,
                         help="ROS domain ids base .. base + count - 1, one per trial in turn (away from the tests' 1..101)")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
+    parser.add_argument("--supersampling", type=int, choices=(1, 2, 3, 4), default=None,
+                        help="every trial's camera renders each pixel from K x K samples (slower)")
     parser.add_argument("--report-only", action="store_true",
                         help="no trials: the figures of the trials already in OUT/runs (e.g. of an interrupted run)")
     parser.add_argument("--out", type=Path, default=Path("results/servo_targets"))
@@ -259,10 +262,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
         with ThreadPoolExecutor(max_workers=args.workers) as pool:
             domains = range(args.domain_base, args.domain_base + args.domain_count)
-            list(pool.map(lambda item: run(item[1], item[0], args.out, domains, args.renderer), enumerate(lockstep)))
+            list(pool.map(lambda item: run(item[1], item[0], args.out, domains, args.renderer, args.supersampling),
+                          enumerate(lockstep)))
         for index, trial in enumerate(realtime):
-            run(trial, len(lockstep) + index, args.out, domains, args.renderer)
-    result = {"groups": summary(trials), "trials": [{"group": t.group, "label": t.label, "scenario": t.scenario,
+            run(trial, len(lockstep) + index, args.out, domains, args.renderer, args.supersampling)
+    result = {"supersampling": args.supersampling or 1, "groups": summary(trials),
+              "trials": [{"group": t.group, "label": t.label, "scenario": t.scenario,
                                                      "seed": t.seed, **t.result} for t in trials]}
     write_atomically(args.out / "servo_targets.json", json.dumps(json_ready(result), indent=1))
     print(f"\nservo_targets: {args.out / 'servo_targets.json'}")

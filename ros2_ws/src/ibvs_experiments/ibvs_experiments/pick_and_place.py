@@ -363,12 +363,14 @@ def run_trial(args: argparse.Namespace) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     scenario = Path(args.scenario) if Path(args.scenario).is_file() else \
         package_share("scara_driver_sim") / "config" / "scenarios" / f"{args.scenario}.yaml"
-    if args.small:
+    if args.small or args.supersampling:
         import yaml
 
         data = yaml.safe_load(scenario.read_text()) or {}
-        data["camera"] = {**data.get("camera", {}), **SMALL_CAMERA}
-        scenario = out / f"{scenario.stem}_small.yaml"
+        camera = {**data.get("camera", {}), **(SMALL_CAMERA if args.small else {})}
+        data["camera"] = camera | ({"supersampling": args.supersampling} if args.supersampling else {})
+        scenario = out / (scenario.stem + ("_small" if args.small else "") +
+                          (f"_ss{args.supersampling}" if args.supersampling else "") + ".yaml")
         write_atomically(scenario, yaml.safe_dump(data))
     setpoint, place_setpoint, task_parameters, _ = scenario_setpoint(scenario, args.clearance)
     save_setpoint(setpoint, out / "setpoint.yaml")
@@ -634,6 +636,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
+    parser.add_argument("--supersampling", type=int, choices=(1, 2, 3, 4), default=None,
+                        help="render each pixel as the mean of K x K samples (K^2 times the render time)")
     parser.add_argument("--clearance", type=float, default=0.12, help="servo height above the grasp (m)")
     parser.add_argument("--row-tolerance", type=float, default=None,
                         help="the tracker's epipolar row tolerance (px; default: its config)")

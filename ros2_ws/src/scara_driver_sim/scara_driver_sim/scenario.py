@@ -82,6 +82,7 @@ class CameraSpec:
     distortion: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
     noise_std: float = 0.0
     fps: float = 30.0
+    supersampling: int = 1
 
 
 @dataclass(frozen=True)
@@ -150,6 +151,8 @@ def validate(scenario: Scenario, where: str = "scenario") -> Scenario:
         (0.0 <= scenario.camera.verge_angle < math.pi / 2, "camera.verge_angle must be in [0, pi/2)"),
         (scenario.camera.fps > 0.0, "camera.fps must be > 0"),
         (scenario.camera.noise_std >= 0.0, "camera.noise_std must be >= 0"),
+        (isinstance(scenario.camera.supersampling, int) and 1 <= scenario.camera.supersampling <= 4,
+         "camera.supersampling must be an integer in 1..4"),
         (0.0 <= scenario.latency <= 1.0 / scenario.camera.fps + 1e-9,
          "latency must be in [0, one frame period] (lockstep answers each frame before the next is taken)"),
     ]

@@ -72,6 +72,16 @@ def write_cylinder_obj(path: Path, radius: float, length: float, segments: int =
     return path
 
 
+def supersampled(camera: PinholeCamera, factor: int) -> PinholeCamera:
+    """The camera whose image, averaged over ``factor`` x ``factor`` pixel blocks, is ``camera``'s: each block
+    is centred on the pixel it makes (pixel centres at integers, OpenCV's convention)."""
+    if factor == 1:
+        return camera
+    shift = (factor - 1) / 2.0
+    return PinholeCamera(factor * camera.fx, factor * camera.fy, factor * camera.cx + shift, factor * camera.cy + shift,
+                         factor * camera.width, factor * camera.height)
+
+
 def egl_available(timeout: float = 60.0) -> bool:
     """True when PyBullet's EGL renderer works here (probed in a subprocess: a missing EGL kills the process)."""
     probe = ("import pkgutil, pybullet as p; p.connect(p.DIRECT); "
@@ -137,11 +147,13 @@ class SimWorld:
         self.scenario = scenario
         self.kinematics = kinematics or ScaraKinematics()
         spec = scenario.camera
-        egl_fits = spec.width <= EGL_LARGEST_IMAGE[0] and spec.height <= EGL_LARGEST_IMAGE[1]
+        self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
+        self._render_camera = supersampled(self.camera, spec.supersampling)
+        egl_fits = self._render_camera.width <= EGL_LARGEST_IMAGE[0] and \
+            self._render_camera.height <= EGL_LARGEST_IMAGE[1]
         self.renderer = ("egl" if egl_fits and egl_available() else "tiny") if renderer == "auto" else renderer
         if self.renderer not in ("tiny", "egl"):
             raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
-        self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
         self.rig = StereoRig(camera=self.camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
         self.physics_period = 1.0 / physics_rate
         self.client = pybullet.connect(pybullet.DIRECT)
@@ -158,7 +170,7 @@ class SimWorld:
         self.part_id, self._part_centre_height = self._build_part(scenario.part)
         self._build_fixture()
         self._trajectory = PartTrajectory(scenario, self.physics_period)
-        self._projection = opengl_projection_matrix(self.camera, self.renderer)
+        self._projection = opengl_projection_matrix(self._render_camera, self.renderer)
         self._distortion = LensDistortion(self.camera, spec.distortion)
         self._grasp: int | None = None
         self._released = False
@@ -326,12 +338,18 @@ class SimWorld:
         return part_features(self.scenario.part).points @ pose[:3, :3].T + pose[:3, 3]
 
     def render_view(self, view_matrix: list[float]) -> np.ndarray:
-        """The ideal pinhole RGB image (HxWx3 uint8, no distortion, no noise) of one camera's view matrix."""
+        """The ideal pinhole RGB image (HxWx3 uint8, no distortion, no noise) of one camera's view matrix; with
+        ``camera.supersampling`` k > 1, each pixel the mean of k x k samples over its area, as a sensor's
+        pixel integrates the light that falls on it."""
+        import cv2
+
         renderer = self._pb.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else self._pb.ER_TINY_RENDERER
-        _, _, rgba, _, _ = self._call("getCameraImage", self.camera.width, self.camera.height, view_matrix,
-                                      self._projection, renderer=renderer, flags=self._pb.ER_NO_SEGMENTATION_MASK,
-                                      shadow=0)
-        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.camera.height, self.camera.width, 4)[:, :, :3]
+        size = self._render_camera
+        _, _, rgba, _, _ = self._call("getCameraImage", size.width, size.height, view_matrix, self._projection,
+                                      renderer=renderer, flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(size.height, size.width, 4)[:, :, :3]
+        if size.width != self.camera.width:
+            return cv2.resize(rgb, (self.camera.width, self.camera.height), interpolation=cv2.INTER_AREA)
         return np.ascontiguousarray(rgb)
 
     def scene_state(self, view_matrix: list[float]) -> SceneState:

@@ -94,6 +94,27 @@ def test_rendered_holes_have_the_modelled_size(round_world):
         assert abs(rendered - radius) < 1e-4, (round_world.renderer, rendered, radius)
 
 
+def test_supersampled_pixels_integrate_over_their_area_and_keep_the_pinhole_model():
+    """With ``camera.supersampling`` 2 a pixel is the mean of 2 x 2 samples (grey levels between the part's and
+    a hole's appear along the holes' rims) and the holes stay at their projections."""
+    small = CameraSpec(width=320, height=240, fx=311.0, fy=311.0, cx=160.0, cy=120.5)
+    images = {}
+    for factor in (1, 2):
+        world = SimWorld(dataclasses.replace(ROUND, camera=dataclasses.replace(small, supersampling=factor)),
+                         renderer="tiny")
+        try:
+            left, _ = world.render()
+            expected = project(world, world.part_feature_points(), world.camera_poses()[0])
+            assert left.shape == (240, 320, 3)
+            assert np.abs(dark_blob_centroids(left, expected) - expected).max() < 0.15
+            grey = cv2.cvtColor(left, cv2.COLOR_RGB2GRAY).astype(int)
+            images[factor] = sum(int(((window > 40) & (window < 150)).sum()) for window in
+                                 (grey[int(v) - 6:int(v) + 7, int(u) - 6:int(u) + 7] for u, v in expected))
+        finally:
+            world.close()
+    assert images[2] > 2 * images[1], images
+
+
 def test_lens_distortion_follows_the_plumb_bob_model():
     c920 = (0.12, -0.26, 0.0, 0.0, 0.10)
     scenario = dataclasses.replace(ROUND, camera=CameraSpec(distortion=c920),
