@@ -22,7 +22,7 @@ Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
         [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--predictor-param NAME:=VALUE ...]
-        [--tracking-estimator NAME ...]
+        [--tracking-scenario NAME ...] [--tracking-estimator NAME ...] [--supersampling K]
 """
 from __future__ import annotations
 
@@ -102,7 +102,7 @@ def plan(args: argparse.Namespace) -> list[Trial]:
             trials.append(Trial("static", "realtime 320x240", "static_aruco", seed,
                                 ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime"], True))
     if "tracking" in args.group:
-        for name in TRACKING_SCENARIOS:
+        for name in args.tracking_scenario or TRACKING_SCENARIOS:
             for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
                 for seed in seeds:
                     base = ["--task", "track", "--duration", "10", "--estimator", estimator]
@@ -234,6 +234,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="the moving parts' estimator (the issue's pick runs with the EKF)")
     parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
                         help="a target_predictor parameter for the pick trials (repeatable)")
+    parser.add_argument("--tracking-scenario", action="append", choices=TRACKING_SCENARIOS,
+                        help="repeatable; default: all of them")
     parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,
                         help="estimators of the tracking and verged groups (repeatable; default: ekf, ca, imm)")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
