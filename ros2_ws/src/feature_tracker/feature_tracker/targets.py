@@ -33,7 +33,6 @@ DISC_RIM_PX = 1.6
 EDGE_FRACTIONS = np.linspace(0.15, 0.85, EDGE_SAMPLES)
 NEXT_CORNER = [1, 2, 3, 0]
 PREVIOUS_CORNER = [3, 0, 1, 2]
-EDGE_INDEX, SAMPLE_INDEX = np.indices((4, EDGE_SAMPLES))
 
 
 @functools.lru_cache(maxsize=8)

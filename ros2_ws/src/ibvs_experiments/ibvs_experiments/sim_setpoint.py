@@ -117,8 +117,8 @@ def part_world_points(model: str, x: float, y: float, yaw: float) -> np.ndarray:
 def scenario_setpoint(scenario_path: Path, clearance: float) -> tuple[SetPoint, SetPoint, dict, np.ndarray]:
     """Pick set-point, place set-point (on the fixture's marker), controller parameters and servo joints."""
     scenario = load_scenario(scenario_path)
-    kinematics = ScaraKinematics()
     view = GroundTruthView(scenario, source=f"ground truth of {scenario_path.name}")
+    kinematics = view.kinematics
     elbow_up = scenario.robot_start[1] >= 0.0
     rig_offset = view.rig.flange_to_rig[:3, 3]
     x, y, yaw = PartTrajectory(scenario).pose(0.0)
