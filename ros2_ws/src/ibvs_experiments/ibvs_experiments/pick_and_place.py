@@ -56,7 +56,6 @@ from ibvs_experiments.trial_metrics import (
     tracking_figures,
 )
 from scara_description.kinematics import ScaraKinematics
-from scara_description.stereo_rig import StereoRig
 from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
 
@@ -550,7 +549,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
                    "servoed_max_point_error_px": steps[:, 1].round(3).tolist(),
                    "servoed_mean_point_error_px": steps[:, 2].round(3).tolist(),
                    "true_feature_pixels": true_pixels.round(3).tolist(),
-                   **_step_series(monitor, selected, pixels)}}
+                   **_step_series(monitor, selected, pixels, view.flange_to_rectified_left)}}
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
     report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
@@ -574,16 +573,15 @@ def true_feature_pixels(monitor: Monitor, view: GroundTruthView, selected: list[
                      else np.full((count, 4), np.nan) for pose, q in poses]).reshape(-1, count, 4)
 
 
-def _step_series(monitor: Monitor, selected: list[int], pixels: np.ndarray) -> dict:
+def _step_series(monitor: Monitor, selected: list[int], pixels: np.ndarray, mount: np.ndarray) -> dict:
     """Joint positions and velocities, measured feature pixels (u_l, v_l, u_r, v_r per feature) and the camera
-    twist (left rectified camera, from forward kinematics) at the ``selected`` servo steps."""
+    twist (left rectified camera at ``mount`` on the flange, from forward kinematics) at the ``selected`` servo steps."""
     if not selected:
         return {}
     from ibvs_controller.total_jacobian import flange_to_camera_twist
     kinematics = ScaraKinematics()
     joints = np.array([monitor.joints_at(monitor.steps[k][0]) for k in selected])
     velocities = np.array([monitor.step_velocities[k] for k in selected])
-    mount = StereoRig().flange_to_left
     twists = np.array([flange_to_camera_twist(kinematics.forward(q), mount) @ kinematics.jacobian(q) @ qdot
                        if np.isfinite(q).all() else np.full(6, np.nan) for q, qdot in zip(joints, velocities)])
     return {"joint_positions": joints.round(5).tolist(), "joint_velocities": velocities.round(5).tolist(),

@@ -20,9 +20,7 @@ import yaml
 
 from ibvs_controller.setpoint import SetPoint, save_setpoint
 from ibvs_core.files import write_atomically
-from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
-from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, invert_transform, rot_z
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import PartTrajectory, Scenario, load_scenario
@@ -41,17 +39,10 @@ CONTACT_GAP = 0.003
 COARSE_APPROACH_ERROR = np.array([0.03, -0.03, 0.0, 0.05])
 
 
-def scenario_rig(scenario: Scenario) -> StereoRig:
-    """The scenario's simulated stereo rig."""
-    spec = scenario.camera
-    return StereoRig(camera=PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height),
-                     baseline=spec.baseline, verge_angle=spec.verge_angle)
-
-
 def scenario_calibration(scenario: Scenario) -> tuple[CameraCalibration, StereoExtrinsics]:
     """The ground-truth calibration of the scenario's cameras (both the same) and of the pair."""
     spec = scenario.camera
-    rig = scenario_rig(scenario)
+    rig = scenario.camera.rig()
     k = rig.camera.matrix
     calibration = CameraCalibration("sim", spec.width, spec.height, k, "plumb_bob", np.array(spec.distortion),
                                     np.eye(3), np.hstack([k, np.zeros((3, 1))]))
@@ -76,11 +67,16 @@ class GroundTruthView:
 
     def __init__(self, scenario: Scenario, source: str = "") -> None:
         self.scenario = scenario
-        self.rig = scenario_rig(scenario)
+        self.rig = scenario.camera.rig()
         self.kinematics = ScaraKinematics()
         calibration, extrinsics = scenario_calibration(scenario)
         self.rectifier = StereoRectifier(calibration, calibration, extrinsics)
         self.source = source
+
+    @property
+    def flange_to_rectified_left(self) -> np.ndarray:
+        """The left rectified optical frame in the flange frame."""
+        return self.rig.flange_to_left @ homogeneous(self.rectifier.left_rotation.T, np.zeros(3))
 
     def setpoint(self, q: np.ndarray, world_points: np.ndarray, model: str) -> SetPoint:
         """The features of ``world_points`` (N x 3, base frame) seen with the SCARA at ``q``, as a set-point."""

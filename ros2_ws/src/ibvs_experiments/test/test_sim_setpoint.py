@@ -28,7 +28,8 @@ def test_every_shipped_scenario_keeps_the_servo_pose_clear_of_the_stretched_arm(
 @pytest.mark.parametrize("verge_deg", [0.0, 5.0])
 def test_ground_truth_view_projects_the_simulated_part_where_the_simulated_cameras_see_it(verge_deg):
     """The runner's ground-truth pixels (kinematics, rig, part model, rectification) agree with the simulator's
-    own camera poses and part, for a parallel and a verged rig, at joints away from the set-point."""
+    own camera poses and part, for a parallel and a verged rig, at joints away from the set-point; its rectified
+    left camera on the flange (the runner's camera twist) sees them there through the rectified intrinsics."""
     import dataclasses
 
     from ibvs_experiments.sim_setpoint import GroundTruthView, scenario_calibration
@@ -53,5 +54,9 @@ def test_ground_truth_view_projects_the_simulated_part_where_the_simulated_camer
                 points = world.part_feature_points() @ world_to_camera[:3, :3].T + world_to_camera[:3, 3]
                 expected.append(rectifier.rectify_points(side, world.camera.project(points)))
             np.testing.assert_allclose(view.part_pixels(np.array(q), table_pose), np.hstack(expected), atol=1e-4)
+            to_rectified = np.linalg.inv(view.kinematics.forward(np.array(q)) @ view.flange_to_rectified_left)
+            in_rectified = world.part_feature_points() @ to_rectified[:3, :3].T + to_rectified[:3, 3]
+            projected = in_rectified @ rectifier.left_projection[:, :3].T
+            np.testing.assert_allclose(projected[:, :2] / projected[:, 2:], expected[0], atol=1e-4)
     finally:
         world.close()

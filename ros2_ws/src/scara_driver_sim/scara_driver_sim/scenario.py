@@ -29,6 +29,8 @@ import numpy as np
 
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.files import read_yaml_mapping
+from scara_description.camera import PinholeCamera
+from scara_description.stereo_rig import StereoRig
 
 PATH_TYPES = ("static", "linear", "circular", "figure_eight", "conveyor", "random_walk")
 PART_TYPES = ("aruco", "round_part")
@@ -83,6 +85,11 @@ class CameraSpec:
     noise_std: float = 0.0
     fps: float = 30.0
     supersampling: int = 1
+
+    def rig(self) -> StereoRig:
+        """The stereo rig these settings describe, on the flange's default mount."""
+        return StereoRig(camera=PinholeCamera(self.fx, self.fy, self.cx, self.cy, self.width, self.height),
+                         baseline=self.baseline, verge_angle=self.verge_angle)
 
 
 @dataclass(frozen=True)

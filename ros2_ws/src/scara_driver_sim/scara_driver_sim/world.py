@@ -16,7 +16,6 @@ import numpy as np
 from ibvs_core.errors import IbvsInputError
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import ScaraKinematics
-from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, quaternion_from_matrix, rot_z
 from scara_description.urdf import scara_urdf
 from scara_driver_sim.render_worker import RenderWorker, SceneState
@@ -147,14 +146,14 @@ class SimWorld:
         self.scenario = scenario
         self.kinematics = kinematics or ScaraKinematics()
         spec = scenario.camera
-        self.camera = PinholeCamera(spec.fx, spec.fy, spec.cx, spec.cy, spec.width, spec.height)
+        self.rig = spec.rig()
+        self.camera = self.rig.camera
         self._render_camera = supersampled(self.camera, spec.supersampling)
         egl_fits = self._render_camera.width <= EGL_LARGEST_IMAGE[0] and \
             self._render_camera.height <= EGL_LARGEST_IMAGE[1]
         self.renderer = ("egl" if egl_fits and egl_available() else "tiny") if renderer == "auto" else renderer
         if self.renderer not in ("tiny", "egl"):
             raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
-        self.rig = StereoRig(camera=self.camera, baseline=spec.baseline, verge_angle=spec.verge_angle)
         self.physics_period = 1.0 / physics_rate
         self.client = pybullet.connect(pybullet.DIRECT)
         if self.renderer == "egl":
