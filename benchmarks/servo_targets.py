@@ -125,12 +125,23 @@ def plan(args: argparse.Namespace) -> list[Trial]:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else args.pick_estimator
-                tuned = [f"--predictor-param={setting}" for setting in args.predictor_param or ()]
-                settings = " ".join(setting.replace(":=", "=") for setting in args.predictor_param or ())
+                tuned, settings = pick_settings(args)
                 trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''})",
                                     name, seed, ["--small", "--estimator", estimator, "--timeout", "40", *tuned]))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
     return trials
+
+
+def pick_settings(args: argparse.Namespace) -> tuple[list[str], str]:
+    """The pick trials' extra runner arguments (predictor and controller parameters, joint limits) and how
+    their label shows them."""
+    limits = {"joint-velocity-limits": args.joint_velocity_limits, "joint-acceleration-limits": args.joint_acceleration_limits}
+    arguments = [f"--predictor-param={setting}" for setting in args.predictor_param or ()]
+    arguments += [f"--controller-param={setting}" for setting in args.controller_param or ()]
+    arguments += [f"--{name}={values}" for name, values in limits.items() if values is not None]
+    shown = [setting.replace(":=", "=") for setting in (*(args.predictor_param or ()), *(args.controller_param or ()))]
+    shown += [f"{name.split('-')[1]} limits {values}" for name, values in limits.items() if values is not None]
+    return arguments, " ".join(shown)
 
 
 def trial_folder(trial: Trial, out: Path) -> Path:
@@ -234,6 +245,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="the moving parts' estimator (the issue's pick runs with the EKF)")
     parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
                         help="a target_predictor parameter for the pick trials (repeatable)")
+    parser.add_argument("--controller-param", action="append", metavar="NAME:=VALUE",
+                        help="an ibvs_controller parameter for the pick trials (repeatable)")
+    parser.add_argument("--joint-velocity-limits", metavar="S,E,Q,W", default=None,
+                        help="the robot's joint speed limits for the pick trials (rad/s; quill m/s)")
+    parser.add_argument("--joint-acceleration-limits", metavar="S,E,Q,W", default=None,
+                        help="the robot's joint acceleration limits for the pick trials (rad/s^2; quill m/s^2)")
     parser.add_argument("--tracking-scenario", action="append", choices=TRACKING_SCENARIOS,
                         help="repeatable; default: all of them")
     parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,

@@ -9,12 +9,18 @@ features at the actuation time when the predictor runs) and the camera pose, the
     v = v_part + K (goal - flange)      (x, y and yaw; the part's velocity fed forward)
 
 drives the arm while the quill descends, only as far as the tool is already over the part, at a speed from
-which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 a d))``: it never overshoots
-into the part). Once the part
-leaves the view (close to the table the rig's offset takes it out of the images), its pose is dead-reckoned
-from the last measurement and velocity, or, with the target predictor, predicted by its model (its tracks
-outlive the view by ``loss_timeout``). The SCARA's Jacobian is decoupled: the quill alone moves z, and
-(x, y, yaw) are solved with the other three joints.
+which it can still brake within its acceleration limit once the command's period ``T`` is over
+(``min(v_max, K d, a (sqrt(T^2 + 2 d / a) - T))``: it never overshoots into the part).
+
+The last ``blind_height`` of the descent is blind: with the tool over the part, the tool hides the part
+from both cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the
+last measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the
+view by ``loss_timeout``), so the quill enters that zone only when the rest of the approach fits in it: when
+the tool's distance from over the part, closing at the gain ``K``, will be within ``position_tolerance`` by
+the time the quill is down (``d <= tol exp(K t_blind)``, ``t_blind`` the quill's cruise and braking time
+over the zone). Then nothing the cameras could still see is spent, and the blind time is the quill's own.
+The SCARA's Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are solved with the other three
+joints.
 """
 from __future__ import annotations
 
@@ -92,6 +98,7 @@ class GraspSettings:
     descent_gain: float = 25.0
     braking: float = 0.8
     descend_within: float = 0.04
+    blind_height: float = 0.09
     position_tolerance: float = 0.001
     height_tolerance: float = 0.002
     yaw_tolerance: float = 0.006
@@ -111,13 +118,42 @@ class GraspApproach:
     """The goal flange pose relative to the part, and the law that follows it (see the module's text)."""
 
     def __init__(self, kinematics: ScaraKinematics, q: np.ndarray, part: PartObservation,
-                 grasp_offset: np.ndarray, settings: GraspSettings | None = None) -> None:
+                 grasp_offset: np.ndarray, settings: GraspSettings | None = None,
+                 setpoint_position: np.ndarray | None = None) -> None:
+        """From the servo pose ``q`` and the part's observation there. ``setpoint_position`` is where the part
+        would be (base frame, m) if the set-point's features were seen from the camera at ``q``: the goal is
+        then where the servo would have put the flange at zero error, so that the grasp does not keep the
+        residual error of convergence (without it, the goal is ``q``'s flange itself). The goal's yaw stays
+        the converged flange's (the servo set it from all the features)."""
         self.kinematics = kinematics
         self.settings = settings or GraspSettings()
         self.limits = JointLimits.from_kinematics(kinematics)
         goal = kinematics.forward(q) @ homogeneous(np.eye(3), np.asarray(grasp_offset, dtype=float))
-        self.part_to_goal = invert_transform(_pose_matrix(part.pose)) @ goal
+        reference = part.pose.copy()
+        if setpoint_position is not None and np.isfinite(setpoint_position).all():
+            reference[:3] = setpoint_position
+        self.part_to_goal = invert_transform(_pose_matrix(reference)) @ goal
         self.part = part
+        self.plunging = False
+
+    def descent_time(self, depth: float) -> float:
+        """The quill's time over ``depth`` (m) of descent: cruise at its speed limit, then brake."""
+        speed, braking = self.limits.velocity[QUILL], self.settings.braking * self.limits.acceleration[QUILL]
+        return depth / speed + speed / (2.0 * braking)
+
+    def _travel(self, height: float, distance: float, gain: float) -> float:
+        """How far the quill may go down now (m), ``height`` above the grasp with the tool ``distance`` from
+        over the part: as far as the tool is over the part, and not into the blind zone (``blind_height`` > 0)
+        until the tool, closing at ``gain``, will be over the part by the time the quill is down; from then on
+        all the way."""
+        s = self.settings
+        if self.plunging:
+            return height
+        travel = float(np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)) * height
+        if s.blind_height <= 0.0:
+            return travel
+        self.plunging = distance <= s.position_tolerance * np.exp(gain * self.descent_time(height))
+        return height if self.plunging else min(travel, max(height - s.blind_height, 0.0))
 
     def observe(self, part: PartObservation) -> None:
         """A new measurement of the part (the estimate is dead-reckoned until the next). Position and velocity
@@ -136,9 +172,10 @@ class GraspApproach:
         """The goal flange pose (4x4, base frame) at time ``t``."""
         return _pose_matrix(self.part.at(t)) @ self.part_to_goal
 
-    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf")) -> GraspStep:
+    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf"), period: float = 0.0) -> GraspStep:
         """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``; both gains at
-        most ``max_gain`` (the loop's delay bounds them)."""
+        most ``max_gain`` (the loop's delay bounds them); the command holds for ``period`` (s), so the quill's
+        speed is one it can still brake from after that."""
         s = self.settings
         gain, descent_gain = min(s.gain, max_gain), min(s.descent_gain, max_gain)
         goal = self.goal(t)
@@ -152,11 +189,11 @@ class GraspApproach:
             raise IbvsInputError("the arm is singular (elbow straight): cannot follow the part")
         velocity = np.zeros(4)
         velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
-        allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
-        travel = allowed * (flange[2, 3] - goal[2, 3])
+        travel = self._travel(flange[2, 3] - goal[2, 3], distance, gain)
         velocity, _ = self.limits.scale_into_velocity(velocity)
+        braking = s.braking * self.limits.acceleration[QUILL]
         velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], descent_gain * abs(travel),
-                                                np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))
+                                                braking * (np.sqrt(period ** 2 + 2.0 * abs(travel) / braking) - period))
         height_error = abs(flange[2, 3] - goal[2, 3])
         reached = distance < s.position_tolerance and height_error < s.height_tolerance and \
             abs(yaw_error) < s.yaw_tolerance

@@ -39,7 +39,7 @@ from ibvs_common.stereo_info import (
     subscribe_rectified_camera_info,
 )
 from ibvs_controller.control_law import ErrorIntegral
-from ibvs_controller.grasp import GraspSettings, observe_part
+from ibvs_controller.grasp import GraspSettings, observe_part, part_pose
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import (
     INTERACTION_AT,
@@ -166,6 +166,10 @@ class IbvsControllerNode(Node):
             descend_within=declare(self, "grasp_descend_within", defaults.descend_within, "the quill descends "
                                    "fully once the tool is this close to over the part (m)", minimum=0.001,
                                    maximum=0.2, read_only=True),
+            blind_height=declare(self, "grasp_blind_height", defaults.blind_height, "the last part of the descent "
+                                 "in which the tool hides the part from the cameras (m); the quill enters it only "
+                                 "when the tool will be over the part by the time it is down", minimum=0.0,
+                                 maximum=0.3, read_only=True),
             position_tolerance=declare(self, "grasp_position_tolerance", defaults.position_tolerance, "grip once "
                                        "the tool is this close to over the part (m) ...", minimum=1e-4, maximum=0.01,
                                        read_only=True),
@@ -268,7 +272,7 @@ class IbvsControllerNode(Node):
             self.integral.add(step.error, period, step.command.limited_by != "none")
             return step
 
-        part = None
+        part, setpoint_position = None, None
         if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
             q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
@@ -280,8 +284,13 @@ class IbvsControllerNode(Node):
                 observed = replace(features, valid=prediction.tracked & np.isfinite(features.points).all(axis=1))
             part = observe_part(now, observed, base_t_camera, camera,
                                 None if prediction is None else prediction.velocity_left)
+            setpoint = self.task.pick_setpoint
+            if setpoint is not None and len(setpoint.points) >= 2:
+                setpoint_position = part_pose(setpoint.points, self.kinematics.forward(self.q) @
+                                              flange_to_rectified_left(self.rig, self.infos["left"]))[:3]
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
-                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()))
+                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()),
+                            setpoint_position=setpoint_position)
         step = self.task.step(inputs, servo)
         if not step.servo_active:
             self.integral.reset()

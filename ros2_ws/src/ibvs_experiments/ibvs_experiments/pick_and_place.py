@@ -68,11 +68,28 @@ def driver_nodes(args: argparse.Namespace, scenario: Path) -> tuple[NodeSpec, ..
         hold = ("-p", "hold_until_started:=true") if reproducible(args) else ()
         return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node",
                          ("scara_driver_sim:config/scara_driver.yaml",), 1,
-                         (*sim, "-p", f"time_mode:={args.time_mode}", *hold)),)
+                         (*sim, "-p", f"time_mode:={args.time_mode}", *hold, *joint_limit_parameters(args))),)
     return (NodeSpec("scara_driver", "scara_driver_sim", "scara_driver_node", ("scara_driver_sim:config/scara_driver.yaml",),
-                     1, ("-p", "backend:=serial", "-p", f"port:={firmware_link(args)}")),
+                     1, ("-p", "backend:=serial", "-p", f"port:={firmware_link(args)}", *joint_limit_parameters(args))),
             NodeSpec("scara_camera_twin", "scara_driver_sim", "scara_driver_node", (), 2,
                      (*sim, "-p", "time_mode:=realtime", "-p", "follow_joint_states:=true")))
+
+
+def joint_limit_parameters(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--joint-velocity-limits`` and ``--joint-acceleration-limits`` as the parameters of both nodes that
+    model the robot's limits (the driver's safety gate and the controller's command shaping)."""
+    limits = (("joint_velocity_limits", args.joint_velocity_limits),
+              ("joint_acceleration_limits", args.joint_acceleration_limits))
+    return tuple(item for name, values in limits if values is not None
+                 for item in ("-p", f"{name}:={[float(v) for v in values]}"))
+
+
+def four_floats(text: str) -> tuple[float, float, float, float]:
+    """``a,b,c,d`` as four numbers (one per joint: shoulder, elbow, quill, wrist)."""
+    values = tuple(float(v) for v in text.split(","))
+    if len(values) != 4 or not all(v > 0.0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected four positive numbers a,b,c,d, got {text!r}")
+    return values
 
 
 STAGES = ("raw", "rectified", "features", "prediction", "command")
@@ -110,7 +127,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     if spec.camera.verge_angle > 0.0:
         calibration = save_scenario_calibration(spec, Path(args.out))
         camera = tuple(item for name, path in calibration.items() for item in ("-p", f"{name}:={path}"))
-    controller += list(rig)
+    controller += list(rig) + list(joint_limit_parameters(args))
     # lockstep applies the answer to a frame at the frame's time + the scenario's latency: the exact horizon,
     # where the measured one would depend on when /clock reached the controller
     lookahead = ()
@@ -620,6 +637,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "grasp_descent_gain:=20")
     parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
                         help="a target_predictor parameter for this trial (repeatable, given last), e.g. lookahead_s:=0")
+    parser.add_argument("--joint-velocity-limits", type=four_floats, default=None, metavar="S,E,Q,W",
+                        help="the robot's joint speed limits for this trial (rad/s; quill m/s), driver and controller")
+    parser.add_argument("--joint-acceleration-limits", type=four_floats, default=None, metavar="S,E,Q,W",
+                        help="the robot's joint acceleration limits (rad/s^2; quill m/s^2), driver and controller")
     parser.add_argument("--no-latency-compensation", dest="latency_compensation", action="store_false",
                         help="the law on the image's error, the part predicted to the image time (horizon 0)")
     parser.add_argument("--gain", type=float, default=None,
