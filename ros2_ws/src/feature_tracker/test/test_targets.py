@@ -6,7 +6,7 @@ import pytest
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import sharpen, wavelet_denoise
-from feature_tracker.targets import BlobTarget, TargetConfigError, make_target, refine_quad_corners
+from feature_tracker.targets import BlobTarget, RoundPartTarget, TargetConfigError, make_target, refine_quad_corners
 from scara_description.transforms import invert_transform
 from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld
@@ -111,3 +111,39 @@ def test_preprocessing_denoises_and_sharpens():
     edge = cv2.GaussianBlur(clean, (0, 0), 2.0)
     assert np.abs(np.diff(sharpen(edge, 1.0).astype(float), axis=1)).max() > np.abs(np.diff(edge.astype(float),
                                                                                            axis=1)).max()
+
+
+def _blob_stats(mask: np.ndarray) -> np.ndarray:
+    count, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8))
+    assert count == 2, "one blob"
+    return stats[1]
+
+
+@pytest.mark.parametrize("diameter", [5.0, 6.0, 7.0, 8.0, 9.5, 14.0, 22.0, 40.0])
+def test_the_roundness_test_takes_small_discs_as_the_detector_thresholds_them(diameter):
+    """Dark discs on a light plate, area-sampled (8x8 per pixel) at 16 sub-pixel offsets, blurred and
+    thresholded as the detector does: small ones fill more of their box than pi/4 (up to ~0.9)."""
+    target, fine, size = RoundPartTarget(), 8, 64
+    for du in np.linspace(0.0, 0.9375, 4):
+        for dv in np.linspace(0.0, 0.9375, 4):
+            vs, us = (np.mgrid[0:size * fine, 0:size * fine] + 0.5) / fine
+            inside = (us - size / 2 - du) ** 2 + (vs - size / 2 - dv) ** 2 <= (diameter / 2) ** 2
+            grey = (200.0 - 150.0 * inside.reshape(size, fine, size, fine).mean(axis=(1, 3))).astype(np.uint8)
+            dark = cv2.adaptiveThreshold(cv2.GaussianBlur(grey, (3, 3), 0), 255, cv2.ADAPTIVE_THRESH_MEAN_C,
+                                         cv2.THRESH_BINARY_INV, target.block_size, target.contrast)
+            assert RoundPartTarget._round(_blob_stats(dark > 0)), (diameter, du, dv)
+
+
+@pytest.mark.parametrize("shape", ["square 10", "square 25", "bar 24x6", "ring segment"])
+def test_the_roundness_test_refuses_squares_bars_and_crescents(shape):
+    mask = np.zeros((60, 60), bool)
+    if shape.startswith("square"):
+        side = int(shape.split()[1])
+        mask[10:10 + side, 10:10 + side] = True
+    elif shape.startswith("bar"):
+        mask[20:26, 10:34] = True
+    else:
+        vs, us = np.mgrid[0:60, 0:60]
+        radius = np.hypot(us - 30, vs - 30)
+        mask = (radius <= 20) & (radius >= 12) & (us >= 30)
+    assert not RoundPartTarget._round(_blob_stats(mask))
