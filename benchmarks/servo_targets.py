@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ibvs_common.ros_env import ros_environment
+from ibvs_common.ros_env import LARGEST_DOMAIN_ID, ros_environment
 from ibvs_controller.setpoint import load_setpoint
 from ibvs_core.files import write_atomically
 from ibvs_experiments.table1 import scenario_path, trial_scenario
@@ -266,21 +266,30 @@ def main(argv: list[str] | None = None) -> int:
                         help="every trial's camera renders each pixel from K x K samples (slower)")
     parser.add_argument("--report-only", action="store_true",
                         help="no trials: the figures of the trials already in OUT/runs (e.g. of an interrupted run)")
+    parser.add_argument("--resume", action="store_true",
+                        help="run only the trials that have no report in OUT/runs yet (an interrupted run goes on)")
     parser.add_argument("--out", type=Path, default=Path("results/servo_targets"))
     args = parser.parse_args(argv)
+    if not 0 <= args.domain_base <= LARGEST_DOMAIN_ID or args.domain_count < 1:
+        parser.error(f"--domain-base must be in 0..{LARGEST_DOMAIN_ID} and --domain-count >= 1")
     args.group = args.group or list(GROUPS)
     trials = [t for t in plan(args) if args.time_mode == "all" or t.realtime == (args.time_mode == "realtime")]
     lockstep = [t for t in trials if not t.realtime]
     realtime = [t for t in trials if t.realtime]
+    done = [t for t in trials if (trial_folder(t, args.out) / "report.json").is_file()] \
+        if args.report_only or args.resume else []
+    for trial in done:
+        folder = trial_folder(trial, args.out)
+        trial.result = figures(trial, json.loads((folder / "report.json").read_text()), folder)
     if args.report_only:
-        trials = [t for t in trials if (trial_folder(t, args.out) / "report.json").is_file()]
-        for trial in trials:
-            folder = trial_folder(trial, args.out)
-            trial.result = figures(trial, json.loads((folder / "report.json").read_text()), folder)
+        trials = done
     else:
-        print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones")
+        lockstep, realtime = ([t for t in group if t not in done] for group in (lockstep, realtime))
+        print(f"servo_targets: {len(lockstep)} lockstep trials ({args.workers} at a time), {len(realtime)} realtime ones"
+              + (f"; {len(done)} already run" if done else ""))
         with ThreadPoolExecutor(max_workers=args.workers) as pool:
-            domains = range(args.domain_base, args.domain_base + args.domain_count)
+            # domain ids wrap around inside base .. min(base + count, LARGEST_DOMAIN_ID + 1) - 1
+            domains = range(args.domain_base, min(args.domain_base + args.domain_count, LARGEST_DOMAIN_ID + 1))
             list(pool.map(lambda item: run(item[1], item[0], args.out, domains, args.renderer, args.supersampling),
                           enumerate(lockstep)))
         for index, trial in enumerate(realtime):

@@ -20,6 +20,9 @@ from pathlib import Path
 
 from ibvs_core.errors import IbvsInputError
 
+LARGEST_DOMAIN_ID = 232
+"""The largest ROS_DOMAIN_ID Fast DDS accepts (its UDP port formula)."""
+
 DISCOVERY_RANGE = "LOCALHOST"
 RMW_IMPLEMENTATION = "rmw_fastrtps_cpp"
 MAX_DOMAIN_ID = 101
@@ -46,8 +49,8 @@ def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None
     env = dict(os.environ if base is None else base)
     if domain_id is None:
         domain_id = int(env["ROS_DOMAIN_ID"]) if env.get("ROS_DOMAIN_ID", "").isdigit() else pick_domain_id()
-    if not 0 <= domain_id <= 232:
-        raise IbvsInputError(f"ROS_DOMAIN_ID must be in 0..232, got {domain_id}")
+    if not 0 <= domain_id <= LARGEST_DOMAIN_ID:
+        raise IbvsInputError(f"ROS_DOMAIN_ID must be in 0..{LARGEST_DOMAIN_ID}, got {domain_id}")
     profile = str(fastdds_profile_path())
     env.update({
         "ROS_AUTOMATIC_DISCOVERY_RANGE": DISCOVERY_RANGE,

@@ -9,8 +9,10 @@ features at the actuation time when the predictor runs) and the camera pose, the
     v = v_part + K (goal - flange)      (x, y and yaw; the part's velocity fed forward)
 
 drives the arm while the quill descends, only as far as the tool is already over the part, at a speed from
-which it can still brake within its acceleration limit once the command's period ``T`` is over
-(``min(v_max, K d, a (sqrt(T^2 + 2 d / a) - T))``: it never overshoots into the part).
+which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 a d))``). Each command holds
+for a frame, so a quill whose ``K v_max`` is far above its acceleration limit overshoots (a 1 m/s quill at
+10 m/s² needs ``K`` <= 12 1/s at 30 Hz; the lab quill's 0.25 m/s goes ~1 mm past the grasp height with 25,
+inside the 3 mm contact gap).
 
 The last ``blind_height`` of the descent is blind: with the tool over the part, the tool hides the part
 from both cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the
@@ -118,21 +120,12 @@ class GraspApproach:
     """The goal flange pose relative to the part, and the law that follows it (see the module's text)."""
 
     def __init__(self, kinematics: ScaraKinematics, q: np.ndarray, part: PartObservation,
-                 grasp_offset: np.ndarray, settings: GraspSettings | None = None,
-                 setpoint_position: np.ndarray | None = None) -> None:
-        """From the servo pose ``q`` and the part's observation there. ``setpoint_position`` is where the part
-        would be (base frame, m) if the set-point's features were seen from the camera at ``q``: the goal is
-        then where the servo would have put the flange at zero error, so that the grasp does not keep the
-        residual error of convergence (without it, the goal is ``q``'s flange itself). The goal's yaw stays
-        the converged flange's (the servo set it from all the features)."""
+                 grasp_offset: np.ndarray, settings: GraspSettings | None = None) -> None:
         self.kinematics = kinematics
         self.settings = settings or GraspSettings()
         self.limits = JointLimits.from_kinematics(kinematics)
         goal = kinematics.forward(q) @ homogeneous(np.eye(3), np.asarray(grasp_offset, dtype=float))
-        reference = part.pose.copy()
-        if setpoint_position is not None and np.isfinite(setpoint_position).all():
-            reference[:3] = setpoint_position
-        self.part_to_goal = invert_transform(_pose_matrix(reference)) @ goal
+        self.part_to_goal = invert_transform(_pose_matrix(part.pose)) @ goal
         self.part = part
         self.plunging = False
 
@@ -172,10 +165,9 @@ class GraspApproach:
         """The goal flange pose (4x4, base frame) at time ``t``."""
         return _pose_matrix(self.part.at(t)) @ self.part_to_goal
 
-    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf"), period: float = 0.0) -> GraspStep:
+    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf")) -> GraspStep:
         """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``; both gains at
-        most ``max_gain`` (the loop's delay bounds them); the command holds for ``period`` (s), so the quill's
-        speed is one it can still brake from after that."""
+        most ``max_gain`` (the loop's delay bounds them)."""
         s = self.settings
         gain, descent_gain = min(s.gain, max_gain), min(s.descent_gain, max_gain)
         goal = self.goal(t)
@@ -191,9 +183,8 @@ class GraspApproach:
         velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
         travel = self._travel(flange[2, 3] - goal[2, 3], distance, gain)
         velocity, _ = self.limits.scale_into_velocity(velocity)
-        braking = s.braking * self.limits.acceleration[QUILL]
         velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], descent_gain * abs(travel),
-                                                braking * (np.sqrt(period ** 2 + 2.0 * abs(travel) / braking) - period))
+                                                np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))
         height_error = abs(flange[2, 3] - goal[2, 3])
         reached = distance < s.position_tolerance and height_error < s.height_tolerance and \
             abs(yaw_error) < s.yaw_tolerance

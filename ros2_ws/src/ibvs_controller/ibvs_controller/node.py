@@ -39,7 +39,7 @@ from ibvs_common.stereo_info import (
     subscribe_rectified_camera_info,
 )
 from ibvs_controller.control_law import ErrorIntegral
-from ibvs_controller.grasp import GraspSettings, observe_part, part_pose
+from ibvs_controller.grasp import GraspSettings, observe_part
 from ibvs_controller.interaction import stack_features
 from ibvs_controller.servo import (
     INTERACTION_AT,
@@ -272,7 +272,7 @@ class IbvsControllerNode(Node):
             self.integral.add(step.error, period, step.command.limited_by != "none")
             return step
 
-        part, setpoint_position = None, None
+        part = None
         if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
             q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
@@ -284,13 +284,8 @@ class IbvsControllerNode(Node):
                 observed = replace(features, valid=prediction.tracked & np.isfinite(features.points).all(axis=1))
             part = observe_part(now, observed, base_t_camera, camera,
                                 None if prediction is None else prediction.velocity_left)
-            setpoint = self.task.pick_setpoint
-            if setpoint is not None and len(setpoint.points) >= 2:
-                setpoint_position = part_pose(setpoint.points, self.kinematics.forward(self.q) @
-                                              flange_to_rectified_left(self.rig, self.infos["left"]))[:3]
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
-                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()),
-                            setpoint_position=setpoint_position)
+                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()))
         step = self.task.step(inputs, servo)
         if not step.servo_active:
             self.integral.reset()

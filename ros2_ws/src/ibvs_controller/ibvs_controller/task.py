@@ -91,7 +91,6 @@ class TaskInputs:
     period: float = 1.0 / 30.0
     part: PartObservation | None = None
     max_gain: float = float("inf")
-    setpoint_position: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -206,7 +205,7 @@ class Task:
         if self.state == TaskState.LOST:
             self.set_state(TaskState.SERVOING)
         if self.state == TaskState.CONVERGED and self.settings.auto_grasp:
-            self.begin_grasp(inputs.q, inputs.part, inputs.setpoint_position)
+            self.begin_grasp(inputs.q, inputs.part)
             if self.approach is not None:
                 return self._follow(inputs)
             return _zero()
@@ -222,7 +221,7 @@ class Task:
         """GRASP:descend and GRASP:grip: follow the part; on reaching the grasp pose, ask for suction."""
         if inputs.part is not None:
             self.approach.observe(inputs.part)
-        step = self.approach.step(inputs.now, inputs.q, inputs.max_gain, inputs.period)
+        step = self.approach.step(inputs.now, inputs.q, inputs.max_gain)
         if self.phase == "descend" and step.reached:
             self.suction_request = True
             self.set_state(TaskState.GRASP, "grip")
@@ -284,15 +283,13 @@ class Task:
         """Quill travel from the servo height to the grasp (m)."""
         return float(self.settings.grasp_offset[2])
 
-    def begin_grasp(self, q: np.ndarray, part: PartObservation | None,
-                    setpoint_position: np.ndarray | None = None) -> None:
-        """From CONVERGED: start following the part to the grasp pose (FAULT without a view of the part);
-        ``setpoint_position``: see ``GraspApproach``."""
+    def begin_grasp(self, q: np.ndarray, part: PartObservation | None) -> None:
+        """From CONVERGED: start following the part to the grasp pose (FAULT without a view of the part)."""
         if part is None:
             self.set_state(TaskState.FAULT, "grasp: the part's pose is not measured")
             return
         approach = GraspApproach(self.kinematics, q, part, np.array(self.settings.grasp_offset, dtype=float),
-                                 self.grasp_settings, setpoint_position)
+                                 self.grasp_settings)
         goal = approach.goal(part.time)
         try:
             self.kinematics.inverse(goal[:3, 3], float(np.arctan2(goal[1, 0], goal[0, 0])), elbow_up=bool(q[1] >= 0.0))
