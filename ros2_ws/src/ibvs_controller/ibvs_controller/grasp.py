@@ -14,15 +14,11 @@ for a frame, so a quill whose ``K v_max`` is far above its acceleration limit ov
 10 m/s² needs ``K`` <= 12 1/s at 30 Hz; the lab quill's 0.25 m/s goes ~1 mm past the grasp height with 25,
 inside the 3 mm contact gap).
 
-The last ``blind_height`` of the descent is blind: with the tool over the part, the tool hides the part
-from both cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the
-last measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the
-view by ``loss_timeout``), so the quill enters that zone only when the rest of the approach fits in it: when
-the tool's distance from over the part, closing at the gain ``K``, will be within ``position_tolerance`` by
-the time the quill is down (``d <= tol exp(K t_blind)``, ``t_blind`` the quill's cruise and braking time
-over the zone). Then nothing the cameras could still see is spent, and the blind time is the quill's own.
-The SCARA's Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are solved with the other three
-joints.
+The last 7-9 cm of the descent are blind: with the tool over the part, the tool hides the part from both
+cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the last
+measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the view
+by ``loss_timeout``). The SCARA's Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are
+solved with the other three joints.
 """
 from __future__ import annotations
 
@@ -100,7 +96,6 @@ class GraspSettings:
     descent_gain: float = 25.0
     braking: float = 0.8
     descend_within: float = 0.04
-    blind_height: float = 0.09
     position_tolerance: float = 0.001
     height_tolerance: float = 0.002
     yaw_tolerance: float = 0.006
@@ -127,26 +122,6 @@ class GraspApproach:
         goal = kinematics.forward(q) @ homogeneous(np.eye(3), np.asarray(grasp_offset, dtype=float))
         self.part_to_goal = invert_transform(_pose_matrix(part.pose)) @ goal
         self.part = part
-        self.plunging = False
-
-    def descent_time(self, depth: float) -> float:
-        """The quill's time over ``depth`` (m) of descent: cruise at its speed limit, then brake."""
-        speed, braking = self.limits.velocity[QUILL], self.settings.braking * self.limits.acceleration[QUILL]
-        return depth / speed + speed / (2.0 * braking)
-
-    def _travel(self, height: float, distance: float, gain: float) -> float:
-        """How far the quill may go down now (m), ``height`` above the grasp with the tool ``distance`` from
-        over the part: as far as the tool is over the part, and not into the blind zone (``blind_height`` > 0)
-        until the tool, closing at ``gain``, will be over the part by the time the quill is down; from then on
-        all the way."""
-        s = self.settings
-        if self.plunging:
-            return height
-        travel = float(np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)) * height
-        if s.blind_height <= 0.0:
-            return travel
-        self.plunging = distance <= s.position_tolerance * np.exp(gain * self.descent_time(height))
-        return height if self.plunging else min(travel, max(height - s.blind_height, 0.0))
 
     def observe(self, part: PartObservation) -> None:
         """A new measurement of the part (the estimate is dead-reckoned until the next). Position and velocity
@@ -181,7 +156,8 @@ class GraspApproach:
             raise IbvsInputError("the arm is singular (elbow straight): cannot follow the part")
         velocity = np.zeros(4)
         velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
-        travel = self._travel(flange[2, 3] - goal[2, 3], distance, gain)
+        allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
+        travel = allowed * (flange[2, 3] - goal[2, 3])
         velocity, _ = self.limits.scale_into_velocity(velocity)
         velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], descent_gain * abs(travel),
                                                 np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))

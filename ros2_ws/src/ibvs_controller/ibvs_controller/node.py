@@ -166,10 +166,6 @@ class IbvsControllerNode(Node):
             descend_within=declare(self, "grasp_descend_within", defaults.descend_within, "the quill descends "
                                    "fully once the tool is this close to over the part (m)", minimum=0.001,
                                    maximum=0.2, read_only=True),
-            blind_height=declare(self, "grasp_blind_height", defaults.blind_height, "the last part of the descent "
-                                 "in which the tool hides the part from the cameras (m); the quill enters it only "
-                                 "when the tool will be over the part by the time it is down", minimum=0.0,
-                                 maximum=0.3, read_only=True),
             position_tolerance=declare(self, "grasp_position_tolerance", defaults.position_tolerance, "grip once "
                                        "the tool is this close to over the part (m) ...", minimum=1e-4, maximum=0.01,
                                        read_only=True),

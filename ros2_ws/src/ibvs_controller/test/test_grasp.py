@@ -98,31 +98,11 @@ def approach_heights(kinematics: ScaraKinematics, settings: GraspSettings, perio
 
 
 @pytest.mark.parametrize("kinematics, descent_gain", [(KIN, 25.0), (FAST_QUILL, 12.0)], ids=["lab quill", "fast quill"])
-@pytest.mark.parametrize("blind_height", [0.0, 0.09])
-def test_a_quill_whose_command_holds_a_frame_stops_before_the_part(kinematics, descent_gain, blind_height):
+def test_a_quill_whose_command_holds_a_frame_stops_before_the_part(kinematics, descent_gain):
     """The grasp height is 3 mm above the part (the simulator's contact gap): the quill may not go past it by
     half of that, though each command holds for a frame, at the descent gains the docs give (with 25 1/s the
     1 m/s quill went 19 mm past)."""
-    rows = approach_heights(kinematics, GraspSettings(blind_height=blind_height, descent_gain=descent_gain),
-                            1.0 / 30.0)
+    rows = approach_heights(kinematics, GraspSettings(descent_gain=descent_gain), 1.0 / 30.0)
     assert rows[-1, 1] < 0.002, "reached the grasp height"
     assert rows[:, 1].min() > -0.0015, f"went {-rows[:, 1].min() * 1000:.1f} mm past the grasp height"
-
-
-def test_the_quill_enters_the_blind_zone_only_when_the_rest_of_the_approach_fits_in_it():
-    settings = GraspSettings(descent_gain=12.0)
-    blind = settings.blind_height
-    rows = approach_heights(FAST_QUILL, settings, 1.0 / 30.0)
-    inside = rows[:, 1] < blind - 0.002
-    assert rows[-1, 1] < 0.002 and inside.any()
-    entered = np.argmax(inside)
-    assert rows[entered - 1, 2] <= settings.position_tolerance * np.exp(settings.gain * 0.2), \
-        "entered the blind zone with the tool still far from over the part"
-    blind_time = rows[-1, 0] - rows[entered - 1, 0]
-    without = approach_heights(FAST_QUILL, GraspSettings(blind_height=0.0, descent_gain=12.0), 1.0 / 30.0)
-    without_time = without[-1, 0] - without[np.argmax(without[:, 1] < blind - 0.002) - 1, 0]
-    quill_time = GraspApproach(FAST_QUILL, Q, PartObservation(0.0, np.zeros(4), np.zeros(2)), np.zeros(3),
-                               settings).descent_time(blind)
-    assert blind_time <= quill_time + 4.0 / 30.0 and blind_time < 0.6 * without_time, (blind_time, without_time)
-    assert rows[-1, 0] <= without[-1, 0] + 0.15, "the approach as a whole is no more than a few frames longer"
 
