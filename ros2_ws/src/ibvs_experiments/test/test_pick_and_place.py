@@ -77,3 +77,17 @@ def test_proportional_ibvs_lags_as_f_v_over_z_lambda_and_ekf_prediction_removes_
     predicted = track(ros_env, tmp_path, "ekf")
     assert predicted["feedforward"] and predicted["tracking_rms_px"] < 0.3 * lag, predicted["tracking_rms_px"]
     assert any(s.get("estimator") == "ekf" for s in predicted["predictor_status"])
+
+
+def test_a_trials_joint_limits_become_the_parameters_of_the_nodes_that_model_the_robot():
+    import argparse
+
+    from ibvs_experiments.pick_and_place import four_floats, joint_limit_parameters
+
+    limits = argparse.Namespace(joint_velocity_limits=four_floats("1.5,2,1,3"), joint_acceleration_limits=None)
+    assert joint_limit_parameters(limits) == ("-p", "joint_velocity_limits:=[1.5, 2.0, 1.0, 3.0]")
+    limits.joint_acceleration_limits = four_floats("6,8,10,12")
+    assert joint_limit_parameters(limits)[2:] == ("-p", "joint_acceleration_limits:=[6.0, 8.0, 10.0, 12.0]")
+    for text in ("1,2,3", "1,2,3,0", "1,2,x,4"):
+        with pytest.raises((argparse.ArgumentTypeError, ValueError)):
+            four_floats(text)
