@@ -42,6 +42,7 @@ import yaml
 from ibvs_common.ros_env import LARGEST_DOMAIN_ID, ros_environment
 from ibvs_controller.setpoint import load_setpoint
 from ibvs_core.files import write_atomically
+from ibvs_experiments.pick_and_place import four_floats
 from ibvs_experiments.table1 import scenario_path, trial_scenario
 from ibvs_experiments.trial_metrics import (
     ground_truth_figures,
@@ -135,12 +136,14 @@ def plan(args: argparse.Namespace) -> list[Trial]:
 def pick_settings(args: argparse.Namespace) -> tuple[list[str], str]:
     """The pick trials' extra runner arguments (predictor and controller parameters, joint limits) and how
     their label shows them."""
-    limits = {"joint-velocity-limits": args.joint_velocity_limits, "joint-acceleration-limits": args.joint_acceleration_limits}
+    limits = {name: ",".join(f"{v:g}" for v in values) for name, values in
+              (("joint-velocity-limits", args.joint_velocity_limits),
+               ("joint-acceleration-limits", args.joint_acceleration_limits)) if values is not None}
     arguments = [f"--predictor-param={setting}" for setting in args.predictor_param or ()]
     arguments += [f"--controller-param={setting}" for setting in args.controller_param or ()]
-    arguments += [f"--{name}={values}" for name, values in limits.items() if values is not None]
+    arguments += [f"--{name}={values}" for name, values in limits.items()]
     shown = [setting.replace(":=", "=") for setting in (*(args.predictor_param or ()), *(args.controller_param or ()))]
-    shown += [f"{name.split('-')[1]} limits {values}" for name, values in limits.items() if values is not None]
+    shown += [f"{name.split('-')[1]} limits {values}" for name, values in limits.items()]
     return arguments, " ".join(shown)
 
 
@@ -247,9 +250,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="a target_predictor parameter for the pick trials (repeatable)")
     parser.add_argument("--controller-param", action="append", metavar="NAME:=VALUE",
                         help="an ibvs_controller parameter for the pick trials (repeatable)")
-    parser.add_argument("--joint-velocity-limits", metavar="S,E,Q,W", default=None,
+    parser.add_argument("--joint-velocity-limits", type=four_floats, metavar="S,E,Q,W", default=None,
                         help="the robot's joint speed limits for the pick trials (rad/s; quill m/s)")
-    parser.add_argument("--joint-acceleration-limits", metavar="S,E,Q,W", default=None,
+    parser.add_argument("--joint-acceleration-limits", type=four_floats, metavar="S,E,Q,W", default=None,
                         help="the robot's joint acceleration limits for the pick trials (rad/s^2; quill m/s^2)")
     parser.add_argument("--tracking-scenario", action="append", choices=TRACKING_SCENARIOS,
                         help="repeatable; default: all of them")
