@@ -1,12 +1,14 @@
 """Benchmark of the target-motion estimators on synthetic table-plane paths (no ROS).
 
 Prediction error 0.1 s ahead (30 Hz measurements, 0.5 mm noise, 12 s, with and without 20 % dropped
-frames) and the time of one update + predict. Prints the figures and writes JSON (default
-results/estimators.json).
+frames); on the shipped random walk (random_walk.yaml's part, ten seeds, 20 s each) the error 0.1-0.3 s ahead
+and the share of predictions within 2 mm (a blind grasp's horizon and tolerance); and the time of one
+update + predict. Prints the figures and writes JSON (default results/estimators.json).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -14,7 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from ibvs_core.files import write_atomically
+from scara_driver_sim.scenario import PartTrajectory, load_scenario
 from target_predictor.estimators import ESTIMATORS, make_estimator
+
+RANDOM_WALK = Path(__file__).resolve().parents[1] / "ros2_ws/src/scara_driver_sim/config/scenarios/random_walk.yaml"
+BLIND_HORIZONS = (0.1, 0.2, 0.3)
+GRIP_TOLERANCE = 0.002
 
 PERIOD, LOOK_AHEAD = 1.0 / 30.0, 0.1
 PATHS = {
@@ -38,6 +45,26 @@ def prediction_rms_mm(name: str, path, drop: float, seed: int = 0) -> float:
         if t > 2.0:
             errors.append(np.linalg.norm(estimator.predict(t + LOOK_AHEAD)[0] - path(t + LOOK_AHEAD)))
     return float(np.sqrt(np.mean(np.square(errors))) * 1e3)
+
+
+def random_walk_prediction(name: str, seeds: int = 10) -> dict:
+    """RMS error (mm) and share of predictions within GRIP_TOLERANCE, BLIND_HORIZONS ahead, on the shipped
+    random walk (its part's exact path, 30 Hz, 0.5 mm noise, after a 2 s warm-up)."""
+    scenario = load_scenario(RANDOM_WALK)
+    errors: dict[float, list[float]] = {h: [] for h in BLIND_HORIZONS}
+    for seed in range(seeds):
+        path = PartTrajectory(dataclasses.replace(scenario, seed=seed))
+        rng = np.random.default_rng(100 + seed)
+        estimator = make_estimator(name)
+        for k in range(int(20.0 / PERIOD)):
+            t = k * PERIOD
+            estimator.update(t, np.array(path.pose(t)[:2]) + rng.normal(0.0, 0.0005, 2))
+            if t > 2.0:
+                for horizon, values in errors.items():
+                    values.append(float(np.linalg.norm(estimator.predict(t + horizon)[0]
+                                                       - np.array(path.pose(t + horizon)[:2]))))
+    return {f"{h:.1f} s": {"rms_mm": float(np.sqrt(np.mean(np.square(v))) * 1e3),
+                           "within_2mm": float(np.mean(np.array(v) < GRIP_TOLERANCE))} for h, v in errors.items()}
 
 
 def step_us(name: str, repeats: int = 2000) -> float:
@@ -64,6 +91,12 @@ def main() -> int:
             row = {name: prediction_rms_mm(name, path, drop) for name in ESTIMATORS}
             report["prediction_rms_mm"][f"{label}, drop {drop:.0%}"] = row
             print(f"  {label:15s} drop {drop:4.0%}: " + "  ".join(f"{row[n]:6.2f}" for n in ESTIMATORS))
+    report["random_walk"] = {name: random_walk_prediction(name) for name in ESTIMATORS}
+    print("random walk (random_walk.yaml, 10 seeds): RMS error (mm) / share within 2 mm, "
+          + ", ".join(f"{h:.1f} s" for h in BLIND_HORIZONS) + " ahead")
+    for name, row in report["random_walk"].items():
+        cells = (f"{cell['rms_mm']:5.2f} / {cell['within_2mm']:4.0%}" for cell in row.values())
+        print(f"  {name:5s} " + "   ".join(cells))
     for name in ESTIMATORS:
         report["step_us"][name] = step_us(name)
     print("update + predict: " + ", ".join(f"{n} {v:.0f} us" for n, v in report["step_us"].items()))

@@ -1,9 +1,11 @@
 target_predictor:
   ros__parameters:
-    estimator: ekf               # none | kf | ekf | rls | ca | imm (changeable at run time; the tracks restart)
+    estimator: ekf               # none | kf | ekf | rls | ca | imm | ou (changeable at run time; the tracks restart)
     jerk_std: 0.002              # m/s^3, the ca model's white-noise jerk (the imm's smooth model)
     manoeuvre_jerk_std: 0.03     # m/s^3, the imm's manoeuvre model
     mode_switch_probability: 0.02  # imm: chance of a switch between its two models per update
+    velocity_std: 0.008          # m/s, the ou model's velocity spread per axis (the shipped random walk's)
+    velocity_correlation_time: 0.06  # s, the ou model's velocity memory (the random walk's autocorrelation)
     lookahead_s: -1.0            # the part predicted this long after the image (s); < 0: the measured latency
     measurement_std: 0.0005      # table-position noise of a triangulated feature (m)
     acceleration_std: 0.05       # KF/EKF white-noise acceleration (m/s^2)

@@ -1,4 +1,4 @@
-"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39), RLS, CA and IMM.
+"""Target-motion estimators on the table plane: none, KF, EKF (the paper's Eq. 35-39), RLS, CA, IMM and OU.
 
 Each estimator tracks one point of the target on the table plane, ``(x, y)`` in metres in the robot's base
 frame, from time-stamped measurements (the triangulated feature mapped through forward kinematics), and
@@ -24,7 +24,7 @@ from filterpy.kalman import ExtendedKalmanFilter, IMMEstimator, KalmanFilter
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
 
-ESTIMATORS = ("none", "kf", "ekf", "rls", "ca", "imm")
+ESTIMATORS = ("none", "kf", "ekf", "rls", "ca", "imm", "ou")
 CHI2_2DOF_997 = 11.62
 
 
@@ -42,6 +42,8 @@ class EstimatorSettings:
     jerk_std: float = 0.002
     manoeuvre_jerk_std: float = 0.03
     mode_switch_probability: float = 0.02
+    velocity_std: float = 0.008
+    velocity_correlation_time: float = 0.06
 
 
 @dataclass(frozen=True)
@@ -214,6 +216,43 @@ class ConstantAccelerationKalman(ConstantVelocityKalman):
 
     def _noise_variance(self) -> float:
         return self.settings.jerk_std ** 2
+
+
+@lru_cache(maxsize=256)
+def ornstein_uhlenbeck_velocity(dt: float, correlation_time: float, velocity_variance: float
+                                ) -> tuple[np.ndarray, np.ndarray]:
+    """``F`` and ``Q`` over ``dt`` of a position whose velocity is an Ornstein-Uhlenbeck process per axis,
+    ``dv = -v / tau dt + sqrt(2 sigma^2 / tau) dW`` (stationary variance ``sigma^2``), state
+    ``(x, y, vx, vy)``, discretized exactly: with ``a = exp(-dt / tau)``, ``x' = x + tau (1 - a) v``,
+    ``v' = a v``, ``Q_vv = sigma^2 (1 - a^2)``, ``Q_xv = sigma^2 tau (1 - a)^2``,
+    ``Q_xx = 2 sigma^2 tau (dt - 2 tau (1 - a) + tau (1 - a^2) / 2)`` (its series in ``dt / tau`` where
+    the closed form cancels). Cached (read-only arrays)."""
+    tau, variance, x = correlation_time, velocity_variance, dt / correlation_time
+    decayed, decayed_twice = -np.expm1(-x), -np.expm1(-2.0 * x)
+    bracket = x ** 3 / 3.0 - x ** 4 / 4.0 + 7.0 * x ** 5 / 60.0 if x < 1e-3 else x - 2.0 * decayed + 0.5 * decayed_twice
+    axis_f = np.array([[1.0, tau * decayed], [0.0, 1.0 - decayed]])
+    q_xv = variance * tau * decayed ** 2
+    axis_q = np.array([[2.0 * variance * tau ** 2 * bracket, q_xv], [q_xv, variance * decayed_twice]])
+    f, q = np.zeros((4, 4)), np.zeros((4, 4))
+    for offset in (0, 1):
+        index = np.array([offset, offset + 2])
+        f[np.ix_(index, index)] = axis_f
+        q[np.ix_(index, index)] = axis_q
+    f.flags.writeable = q.flags.writeable = False
+    return f, q
+
+
+class OrnsteinUhlenbeckKalman(ConstantVelocityKalman):
+    """Linear Kalman filter, state ``(x, y, vx, vy)``, the velocity an Ornstein-Uhlenbeck process that forgets
+    itself in ``velocity_correlation_time`` (the velocity analogue of Singer's manoeuvre model): for a part
+    that wanders (shaken on a feeder, pushed about), whose velocity a constant-velocity model would extrapolate
+    far past its correlation time. Predicted ``h`` ahead, the part moves ``tau (1 - exp(-h / tau)) v`` (at most
+    ``tau v``) and the predicted velocity decays; for ``h << tau`` it is the constant-velocity model."""
+
+    def _transition(self, dt: float, variance: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """State ``(x, y, vx, vy)`` over ``dt``, exactly discretized (``ornstein_uhlenbeck_velocity``)."""
+        return ornstein_uhlenbeck_velocity(round(dt, 9), self.settings.velocity_correlation_time,
+                                           self.settings.velocity_std ** 2 if variance is None else variance)
 
 
 class _ClosedFormLikelihoodKalman(KalmanFilter):
@@ -430,7 +469,8 @@ class RecursiveLeastSquares(_Base):
 def make_estimator(name: str, settings: EstimatorSettings | None = None) -> _Base:
     """The estimator by name (one of ``ESTIMATORS``)."""
     classes = {"none": NoPrediction, "kf": ConstantVelocityKalman, "ekf": CtrvExtendedKalman,
-               "rls": RecursiveLeastSquares, "ca": ConstantAccelerationKalman, "imm": InteractingMultipleModel}
+               "rls": RecursiveLeastSquares, "ca": ConstantAccelerationKalman, "imm": InteractingMultipleModel,
+               "ou": OrnsteinUhlenbeckKalman}
     if name not in classes:
         raise IbvsInputError(f"unknown estimator {name!r}; one of {ESTIMATORS}")
     estimator = classes[name](settings or EstimatorSettings())

@@ -43,17 +43,20 @@ from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSett
 from target_predictor.table_tracker import TableTracker
 
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
-                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "mode_switch_probability")
+                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "mode_switch_probability",
+                        "velocity_std", "velocity_correlation_time")
 
 
 class TargetPredictorNode(Node):
-    """KF / EKF / RLS / CA / IMM prediction of the target's features, ego-motion removed through forward kinematics."""
+    """KF / EKF / RLS / CA / IMM / OU prediction of the target's features, ego-motion removed through forward
+    kinematics."""
 
     def __init__(self, **node_options: Any) -> None:
         super().__init__("target_predictor", **node_options)
         self.kinematics = ScaraKinematics()
         self.rig = declare_rig(self)
-        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls, ca or imm (changeable at run time)",
+        self.estimator = declare(self, "estimator", "ekf", "none, kf, ekf, rls, ca, imm or ou "
+                                 "(changeable at run time)",
                                  choices=ESTIMATORS)
         self.lookahead = declare(self, "lookahead_s", -1.0, "how far after the image stamp the part is predicted (s), "
                                  "seen from the camera as it was at the stamp (the controller adds the camera's "
@@ -71,6 +74,10 @@ class TargetPredictorNode(Node):
                 "jerk (m/s^3)", minimum=1e-6, maximum=100.0)
         declare(self, "mode_switch_probability", defaults.mode_switch_probability, "IMM: probability of a switch "
                 "between its two models per update", minimum=1e-4, maximum=0.5)
+        declare(self, "velocity_std", defaults.velocity_std, "OU model: the part's velocity spread per axis (m/s)",
+                minimum=1e-6, maximum=10.0)
+        declare(self, "velocity_correlation_time", defaults.velocity_correlation_time, "OU model: time in which the "
+                "part's velocity forgets itself (s; large: the constant-velocity model)", minimum=1e-3, maximum=100.0)
         declare(self, "gate", CHI2_2DOF_997, "NIS above which a measurement is an outlier", minimum=1.0,
                 maximum=1e6)
         declare(self, "loss_timeout", defaults.loss_timeout, "seconds without a measurement before a track resets",

@@ -2,13 +2,15 @@
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
 from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
-from target_predictor.estimators import ctrv_jacobian, ctrv_step, make_estimator
+from target_predictor.estimators import EstimatorSettings, ctrv_jacobian, ctrv_step, make_estimator, ornstein_uhlenbeck_velocity
 
 PERIOD = 1.0 / 30.0
 LOOK_AHEAD = 0.1
+KEEPS_ITS_VELOCITY = EstimatorSettings(velocity_correlation_time=2.0, velocity_std=0.03)  # OU on a line's motion
 
 
 def linear(t):
@@ -113,9 +115,81 @@ def test_ctrv_jacobian_matches_finite_differences(state):
     np.testing.assert_allclose(ctrv_jacobian(state, 0.05), numeric, atol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm"])
+@pytest.mark.parametrize("dt, tau", [(1.0 / 30.0, 0.06), (0.3, 0.06), (0.01, 2.0), (0.2, 0.02)])
+def test_ornstein_uhlenbeck_transition_is_the_exact_discretization(dt, tau):
+    """Van Loan's method: expm of [[-A, G G^T], [0, A^T]] dt gives F and Q of dx = A x dt + G dW."""
+    variance = 0.008 ** 2
+    a = np.array([[0.0, 1.0], [0.0, -1.0 / tau]])
+    g = np.array([[0.0], [np.sqrt(2.0 * variance / tau)]])
+    block = expm(np.block([[-a, g @ g.T], [np.zeros((2, 2)), a.T]]) * dt)
+    f_axis = block[2:, 2:].T
+    q_axis = f_axis @ block[:2, 2:]
+    f, q = ornstein_uhlenbeck_velocity(dt, tau, variance)
+    for offset in (0, 1):
+        index = np.array([offset, offset + 2])
+        np.testing.assert_allclose(f[np.ix_(index, index)], f_axis, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(q[np.ix_(index, index)], q_axis, rtol=1e-6, atol=1e-16)
+    assert not f[0, 1] and not f[0, 3] and not q[0, 1] and not q[0, 3], "the axes are independent"
+
+
+@pytest.mark.parametrize("tau", [1e2, 1e4, 1e6])
+def test_a_long_velocity_memory_is_the_constant_velocity_model(tau):
+    """OU with ``2 sigma^2 / tau = q^2`` held: as ``tau`` grows, continuous white-noise acceleration ``q^2``."""
+    dt, acceleration_variance = 1.0 / 30.0, 0.05 ** 2
+    f, q = ornstein_uhlenbeck_velocity(dt, tau, acceleration_variance * tau / 2.0)
+    axis = acceleration_variance * np.array([[dt ** 3 / 3.0, dt ** 2 / 2.0], [dt ** 2 / 2.0, dt]])
+    np.testing.assert_allclose(f, np.eye(4) + np.eye(4, k=2) * dt, atol=2.0 * dt / tau)
+    np.testing.assert_allclose(q[np.ix_([0, 2], [0, 2])], axis, rtol=dt / tau * 2)
+    np.testing.assert_allclose(q[np.ix_([1, 3], [1, 3])], axis, rtol=dt / tau * 2)
+
+
+def wandering(seconds, seed, speed=0.015, period=1.0 / 240.0):
+    """A part wandering as random_walk.yaml's does: a velocity that forgets itself in ~0.06 s, at most ``speed``."""
+    rng = np.random.default_rng(seed)
+    position, velocity, path = np.array([0.25, 0.2]), np.zeros(2), []
+    for _ in range(int(seconds / period)):
+        velocity = 0.98 * velocity + 0.2 * speed * rng.normal(size=2)
+        velocity *= min(1.0, speed / np.linalg.norm(velocity))
+        position = position + velocity * period
+        path.append(position)
+    return lambda t: path[min(int(t / period), len(path) - 1)]
+
+
+@pytest.mark.parametrize("horizon", [0.2, 0.3])
+def test_ou_predicts_a_wandering_part_that_the_velocity_models_overshoot(horizon):
+    """The blind descent of a pick: a constant-velocity or turn-rate model carries the last velocity on long
+    after the part has forgotten it; the OU model's prediction stops within ``tau v``."""
+    errors = {name: [] for name in ("kf", "ekf", "ou")}
+    for seed in range(3):
+        path = wandering(10.0, seed)
+        rng = np.random.default_rng(50 + seed)
+        estimators = {name: make_estimator(name) for name in errors}
+        for k in range(int(9.0 / PERIOD)):
+            t = k * PERIOD
+            z = path(t) + rng.normal(0.0, 0.0005, 2)
+            for name, estimator in estimators.items():
+                estimator.update(t, z)
+                if t > 2.0:
+                    errors[name].append(np.linalg.norm(estimator.predict(t + horizon)[0] - path(t + horizon)))
+    rms = {name: float(np.sqrt(np.mean(np.square(e)))) for name, e in errors.items()}
+    assert rms["ou"] < 0.85 * min(rms["kf"], rms["ekf"]), rms
+
+
+def test_ou_settings_change_its_memory():
+    slow = make_estimator("ou", EstimatorSettings(velocity_correlation_time=5.0, velocity_std=0.05))
+    quick = make_estimator("ou")
+    for estimator in (slow, quick):
+        for k in range(60):
+            estimator.update(k * PERIOD, linear(k * PERIOD))
+    t = 59 * PERIOD
+    np.testing.assert_allclose(slow.predict(t + 0.3)[0], linear(t + 0.3), atol=1e-3)
+    travelled = np.linalg.norm(quick.predict(t + 0.3)[0] - quick.predict(t)[0])
+    assert travelled < 0.06 * np.linalg.norm([0.03, 0.01]) + 1e-4, "at most tau v ahead"
+
+
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm", "ou"])
 def test_outliers_are_gated_and_loss_resets(name):
-    estimator = make_estimator(name)
+    estimator = make_estimator(name, KEEPS_ITS_VELOCITY)
     for k in range(60):
         estimator.update(k * PERIOD, linear(k * PERIOD))
     update = estimator.update(60 * PERIOD, linear(60 * PERIOD) + np.array([0.05, 0.0]))
@@ -128,9 +202,9 @@ def test_outliers_are_gated_and_loss_resets(name):
     np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
 
 
-@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm"])
+@pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm", "ou"])
 def test_a_reversal_restarts_the_track_after_max_rejections(name):
-    estimator = make_estimator(name)
+    estimator = make_estimator(name, KEEPS_ITS_VELOCITY)
     for k in range(60):
         estimator.update(k * PERIOD, linear(k * PERIOD))
     moved = linear(60 * PERIOD) + np.array([0.05, 0.0])
