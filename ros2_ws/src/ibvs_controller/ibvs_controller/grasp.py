@@ -9,16 +9,19 @@ features at the actuation time when the predictor runs) and the camera pose, the
     v = v_part + K (goal - flange)      (x, y and yaw; the part's velocity fed forward)
 
 drives the arm while the quill descends, only as far as the tool is already over the part, at a speed from
-which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 a d))``). Each command holds
-for a frame, so a quill whose ``K v_max`` is far above its acceleration limit overshoots (a 1 m/s quill at
-10 m/s² needs ``K`` <= 12 1/s at 30 Hz; the lab quill's 0.25 m/s goes ~1 mm past the grasp height with 25,
-inside the 3 mm contact gap).
+which it can brake within its acceleration limit (``min(v_max, K d, sqrt(2 b a d))``). Each command holds
+for a frame, which that bound ignores: a 1 m/s quill at 10 m/s² would go 13 mm past the grasp height with
+``K`` = 25 1/s at 30 Hz. So the speed is also capped by the frame-held stop (``frame_held_speed``): the
+quill, reaching the command from its last one at its acceleration limit, holding it a frame, then braking,
+stops within ``overshoot`` past the grasp height. The lab quill (0.25 m/s, 2 m/s²) meets that cap only in
+its last frames (without it, it went 4 mm past while gripping).
 
 The last 7-9 cm of the descent are blind: with the tool over the part, the tool hides the part from both
 cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the last
 measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the view
-by ``loss_timeout``). The SCARA's Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are
-solved with the other three joints.
+by ``loss_timeout``). With ``blind_height`` the quill waits that high above the grasp height until the tool is
+over the part (within ``position_tolerance``), so that a fast quill spends only its plunge blind. The SCARA's
+Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are solved with the other three joints.
 """
 from __future__ import annotations
 
@@ -34,6 +37,7 @@ from scara_description.transforms import homogeneous, invert_transform, rot_z
 
 QUILL = 2
 PLANAR_JOINTS = (0, 1, 3)
+
 
 
 @dataclass(frozen=True)
@@ -80,6 +84,29 @@ def observe_part(t: float, features: StereoFeatures, base_t_camera: np.ndarray, 
     return PartObservation(t, part_pose(features.points, base_t_camera), velocity)
 
 
+def frame_held_stop_distance(speed: float, current: float, acceleration: float, period: float) -> float:
+    """How far a joint moving at ``current`` (>= 0) travels before it stops if ``speed`` (>= 0, within
+    ``acceleration * period`` of ``current``) is commanded for ``period``: reached at ``acceleration``, held for
+    the rest of the period, then braked at ``acceleration``."""
+    ramp = abs(speed - current) / acceleration
+    return (current + speed) / 2.0 * ramp + speed * (period - ramp) + speed * speed / (2.0 * acceleration)
+
+
+def frame_held_speed(distance: float, current: float, limit: float, acceleration: float, period: float) -> float:
+    """The largest speed a joint moving at ``current`` (>= 0) may be commanded for ``period`` and still stop
+    within ``distance`` (``frame_held_stop_distance``), within ``limit`` and reachable from ``current`` in the
+    period (full braking when even that overshoots). Both branches of the stop distance are monotonic in the
+    speed: a linear one above ``current``, a quadratic one below."""
+    a, t, v0 = acceleration, period, current
+    low, high = max(0.0, v0 - a * t), min(limit, v0 + a * t)
+    if frame_held_stop_distance(v0, v0, a, t) <= distance:
+        return float(max(low, min(high, (distance + v0 * v0 / (2.0 * a)) / (t + v0 / a))))
+    b, c = t - v0 / a, v0 * v0 / (2.0 * a) - distance
+    discriminant = b * b - 4.0 * c / a
+    root = (-b + np.sqrt(discriminant)) * a / 2.0 if discriminant >= 0.0 else low
+    return float(min(high, max(low, root)))
+
+
 def _pose_matrix(pose: np.ndarray) -> np.ndarray:
     return homogeneous(rot_z(pose[3]), pose[:3])
 
@@ -95,6 +122,8 @@ class GraspSettings:
     gain: float = 6.0
     descent_gain: float = 25.0
     braking: float = 0.8
+    overshoot: float = 0.0015
+    blind_height: float = 0.0
     descend_within: float = 0.04
     position_tolerance: float = 0.001
     height_tolerance: float = 0.002
@@ -140,9 +169,11 @@ class GraspApproach:
         """The goal flange pose (4x4, base frame) at time ``t``."""
         return _pose_matrix(self.part.at(t)) @ self.part_to_goal
 
-    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf")) -> GraspStep:
-        """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``; both gains at
-        most ``max_gain`` (the loop's delay bounds them)."""
+    def step(self, t: float, q: np.ndarray, max_gain: float = float("inf"), period: float = 1.0 / 30.0,
+             previous: np.ndarray | None = None) -> GraspStep:
+        """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``, to hold for
+        ``period`` after the ``previous`` command (zero by default); both gains at most ``max_gain`` (the loop's
+        delay bounds them)."""
         s = self.settings
         gain, descent_gain = min(s.gain, max_gain), min(s.descent_gain, max_gain)
         goal = self.goal(t)
@@ -158,11 +189,17 @@ class GraspApproach:
         velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
         allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
         travel = allowed * (flange[2, 3] - goal[2, 3])
+        if s.blind_height > 0.0 and distance > s.position_tolerance:
+            travel = min(travel, max(0.0, flange[2, 3] - goal[2, 3] - s.blind_height))
         velocity, _ = self.limits.scale_into_velocity(velocity)
-        velocity[QUILL] = np.sign(travel) * min(self.limits.velocity[QUILL], descent_gain * abs(travel),
-                                                np.sqrt(2.0 * s.braking * self.limits.acceleration[QUILL] * abs(travel)))
+        limit, acceleration = self.limits.velocity[QUILL], self.limits.acceleration[QUILL]
+        speed = min(limit, descent_gain * abs(travel), np.sqrt(2.0 * s.braking * acceleration * abs(travel)))
+        current = 0.0 if previous is None else max(0.0, float(np.sign(travel) * previous[QUILL]))
+        reachable = float(np.clip(speed, max(0.0, current - acceleration * period), current + acceleration * period))
+        if frame_held_stop_distance(reachable, current, acceleration, period) > abs(travel) + s.overshoot:
+            speed = min(speed, frame_held_speed(abs(travel) + s.overshoot, current, limit, acceleration, period))
+        velocity[QUILL] = np.sign(travel) * speed
         height_error = abs(flange[2, 3] - goal[2, 3])
         reached = distance < s.position_tolerance and height_error < s.height_tolerance and \
             abs(yaw_error) < s.yaw_tolerance
         return GraspStep(velocity=velocity, position_error=distance, reached=reached)
-

@@ -163,6 +163,13 @@ class IbvsControllerNode(Node):
             descent_gain=declare(self, "grasp_descent_gain", defaults.descent_gain, "gain of the quill's descent to "
                                  "the part (1/s; its speed is also bounded by braking within the acceleration limit)",
                                  minimum=0.1, maximum=100.0, read_only=True),
+            overshoot=declare(self, "grasp_overshoot", defaults.overshoot, "how far the quill may go past the grasp "
+                              "height (m; it brakes for it though each command holds a frame)", minimum=0.0,
+                              maximum=0.01, read_only=True),
+            blind_height=declare(self, "grasp_blind_height", defaults.blind_height, "the quill waits this high above "
+                                 "the grasp height (m) until the tool is over the part, then descends the blind "
+                                 "rest in one go (0: off; the tool hides the part below ~7-9 cm)", minimum=0.0,
+                                 maximum=0.2, read_only=True),
             descend_within=declare(self, "grasp_descend_within", defaults.descend_within, "the quill descends "
                                    "fully once the tool is this close to over the part (m)", minimum=0.001,
                                    maximum=0.2, read_only=True),

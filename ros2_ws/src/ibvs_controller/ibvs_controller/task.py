@@ -221,7 +221,7 @@ class Task:
         """GRASP:descend and GRASP:grip: follow the part; on reaching the grasp pose, ask for suction."""
         if inputs.part is not None:
             self.approach.observe(inputs.part)
-        step = self.approach.step(inputs.now, inputs.q, inputs.max_gain)
+        step = self.approach.step(inputs.now, inputs.q, inputs.max_gain, inputs.period, self.last_command)
         if self.phase == "descend" and step.reached:
             self.suction_request = True
             self.set_state(TaskState.GRASP, "grip")

@@ -2,9 +2,17 @@
 import numpy as np
 import pytest
 
-from ibvs_controller.grasp import GraspApproach, GraspSettings, PartObservation, observe_part, part_velocity
+from ibvs_controller.grasp import (
+    GraspApproach,
+    GraspSettings,
+    PartObservation,
+    frame_held_speed,
+    frame_held_stop_distance,
+    observe_part,
+    part_velocity,
+)
 from ibvs_controller.kinematic_loop import ideal_features
-from scara_description.kinematics import ScaraKinematics
+from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import homogeneous, rot_z
 
@@ -73,36 +81,85 @@ def test_the_quill_waits_until_the_tool_is_over_the_part_and_never_outruns_its_b
     assert 0.0 < braking <= np.sqrt(2.0 * KIN.acceleration_limits[2] * 0.004) + 1e-12
 
 
+def test_with_a_blind_height_the_quill_waits_above_it_until_the_tool_is_over_the_part():
+    part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2))
+    approach = GraspApproach(KIN, Q, part, np.array([0.0, 0.06, 0.12]), GraspSettings(blind_height=0.075))
+    goal = approach.goal(0.0)
+    yaw = float(np.arctan2(goal[1, 0], goal[0, 0]))
+
+    def quill_speed(offset: float, height: float) -> float:
+        q = KIN.inverse(goal[:3, 3] + np.array([offset, 0.0, height]), yaw)
+        q[3] = Q[3] + (q[3] - Q[3] + np.pi) % (2 * np.pi) - np.pi
+        return approach.step(0.0, q).velocity[2]
+
+    assert quill_speed(0.002, 0.10) > 0.0, "above the blind height it descends while the tool closes in"
+    assert quill_speed(0.002, 0.075) == pytest.approx(0.0, abs=1e-9), "not below it, 2 mm from over the part"
+    assert quill_speed(0.0005, 0.075) > 0.1, "over the part: the blind plunge"
+
+
 FAST_QUILL = ScaraKinematics(velocity_limits=np.array([1.5, 2.0, 1.0, 3.0]),
                              acceleration_limits=np.array([6.0, 8.0, 10.0, 12.0]))
 
 
 def approach_heights(kinematics: ScaraKinematics, settings: GraspSettings, period: float) -> np.ndarray:
-    """(time, height above the grasp, distance from over the part) of a static part's approach from the servo
-    pose, each command held for ``period`` and followed within the acceleration limits (240 Hz)."""
+    """(time, height above the grasp, distance from over the part, reached) every 240 Hz step of a static
+    part's approach from the servo pose, as the task runs it: each command shaped within the acceleration
+    limits from the last, held for ``period``, followed at those limits; and on for 0.3 s after the grasp pose
+    is reached (the task follows the part while it grips)."""
     part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2))
     approach = GraspApproach(kinematics, Q, part, np.array([0.0, 0.06, 0.12]), settings)
+    limits = JointLimits.from_kinematics(kinematics)
     q, velocity, command, rows, dt = Q.copy(), np.zeros(4), np.zeros(4), [], 1.0 / 240.0
-    for k in range(int(1.5 / dt)):
+    reached_at = None
+    for k in range(int(2.0 / dt)):
         t = k * dt
         if k % round(period / dt) == 0:
-            step = approach.step(t, q)
-            rows.append((t, kinematics.forward(q)[2, 3] - approach.goal(t)[2, 3], step.position_error))
-            if step.reached:
-                break
-            command = step.velocity
+            step = approach.step(t, q, period=period, previous=command)
+            command, _ = limits.limit_acceleration(step.velocity, command, period)
+            if step.reached and reached_at is None:
+                reached_at = t
+        rows.append((t, kinematics.forward(q)[2, 3] - approach.goal(t)[2, 3], step.position_error,
+                     reached_at is not None))
+        if reached_at is not None and t > reached_at + 0.3:
+            break
         velocity += np.clip(command - velocity, -kinematics.acceleration_limits * dt,
                             kinematics.acceleration_limits * dt)
         q = q + velocity * dt
     return np.array(rows)
 
 
-@pytest.mark.parametrize("kinematics, descent_gain", [(KIN, 25.0), (FAST_QUILL, 12.0)], ids=["lab quill", "fast quill"])
-def test_a_quill_whose_command_holds_a_frame_stops_before_the_part(kinematics, descent_gain):
+@pytest.mark.parametrize("kinematics, settings", [
+    (KIN, GraspSettings()), (FAST_QUILL, GraspSettings(descent_gain=12.0)), (FAST_QUILL, GraspSettings()),
+    (FAST_QUILL, GraspSettings(blind_height=0.075)), (FAST_QUILL, GraspSettings(gain=7.0)),
+    (KIN, GraspSettings(gain=10.0))],
+    ids=["lab quill", "fast quill, low gain", "fast quill", "fast quill, blind hold", "fast quill, brisker arm",
+         "lab quill, brisker arm"])
+def test_a_quill_whose_command_holds_a_frame_stops_before_the_part(kinematics, settings):
     """The grasp height is 3 mm above the part (the simulator's contact gap): the quill may not go past it by
-    half of that, though each command holds for a frame, at the descent gains the docs give (with 25 1/s the
-    1 m/s quill went 19 mm past)."""
-    rows = approach_heights(kinematics, GraspSettings(descent_gain=descent_gain), 1.0 / 30.0)
-    assert rows[-1, 1] < 0.002, "reached the grasp height"
+    half of that, though each command holds for a frame, before or after it is reached. Before the frame-held
+    cap the 1 m/s quill went 13 mm past at the default gains and the lab quill 4 mm after reaching it. The
+    arm's gain is bounded as the docs say: the task scales the quill's change with the arm's, so a brisker arm
+    cuts the quill's braking (the fast quill went 9 mm past at ``gain`` 8, the lab quill 8 mm at 15)."""
+    rows = approach_heights(kinematics, settings, 1.0 / 30.0)
+    assert rows[-1, 3], "reached the grasp pose"
     assert rows[:, 1].min() > -0.0015, f"went {-rows[:, 1].min() * 1000:.1f} mm past the grasp height"
 
+
+@pytest.mark.parametrize("current", [0.0, 0.1, 0.5, 1.0])
+@pytest.mark.parametrize("distance", [0.001, 0.01, 0.05, 0.2])
+def test_the_frame_held_speed_stops_within_its_distance(current, distance):
+    """Integrated at 10 kHz: reach the command at the acceleration limit, hold it the frame, brake."""
+    acceleration, period, limit = 10.0, 1.0 / 30.0, 1.0
+    speed = frame_held_speed(distance, current, limit, acceleration, period)
+    assert max(0.0, current - acceleration * period) - 1e-12 <= speed <= min(limit, current + acceleration * period)
+    v, travelled, dt = current, 0.0, 1e-4
+    for k in range(int(2.0 / dt)):
+        target = speed if k * dt < period else 0.0
+        v += float(np.clip(target - v, -acceleration * dt, acceleration * dt))
+        travelled += v * dt
+    assert travelled == pytest.approx(frame_held_stop_distance(speed, current, acceleration, period), abs=2e-4)
+    full_braking = current ** 2 / (2.0 * acceleration)
+    if speed < min(limit, current + acceleration * period) and full_braking < distance:
+        assert travelled == pytest.approx(distance, abs=2e-4), "the largest such speed"
+    if full_braking >= distance:
+        assert speed == pytest.approx(max(0.0, current - acceleration * period)), "full braking"
