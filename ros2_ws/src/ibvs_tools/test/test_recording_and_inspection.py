@@ -100,7 +100,7 @@ def test_parameters_are_set_shown_and_refused_out_of_their_choices(ros_env, pipe
     code, out = tool(ros_env, "ibvs_inspect", "set", "/target_predictor", "estimator", "particle")
     assert code == 1 and "refused" in out, out
     code, out = tool(ros_env, "ibvs_inspect", "params", "target_predictor")
-    assert code == 0 and re.search(r"^estimator: 'rls'    # .*none, kf, ekf, rls, ca or imm", out, re.M), out
+    assert code == 0 and re.search(r"^estimator: 'rls'    # .*none, kf, ekf, rls, ca, imm or ou", out, re.M), out
 
 
 def test_services_are_called_and_a_bad_argument_is_one_line(ros_env, pipeline):
