@@ -39,7 +39,6 @@ QUILL = 2
 PLANAR_JOINTS = (0, 1, 3)
 
 
-
 @dataclass(frozen=True)
 class PartObservation:
     """The part's pose on the table at ``time`` (base frame: x, y, z in m, yaw in rad) and its planar velocity
