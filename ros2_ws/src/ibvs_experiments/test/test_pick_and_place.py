@@ -1,11 +1,14 @@
 """End to end: stereo IBVS picks the part and places it in the fixture (servoing on the fixture's marker),
 through the real node graph (separate processes, DDS), lockstep sim with small images; no joint leaves
 its limits."""
+import argparse
 import json
 import subprocess
 import sys
 
 import pytest
+
+from ibvs_experiments.pick_and_place import four_floats, joint_limit_parameters
 
 
 def run_runner(ros_env, out, *arguments):
@@ -80,10 +83,6 @@ def test_proportional_ibvs_lags_as_f_v_over_z_lambda_and_ekf_prediction_removes_
 
 
 def test_a_trials_joint_limits_become_the_parameters_of_the_nodes_that_model_the_robot():
-    import argparse
-
-    from ibvs_experiments.pick_and_place import four_floats, joint_limit_parameters
-
     limits = argparse.Namespace(joint_velocity_limits=four_floats("1.5,2,1,3"), joint_acceleration_limits=None)
     assert joint_limit_parameters(limits) == ("-p", "joint_velocity_limits:=[1.5, 2.0, 1.0, 3.0]")
     limits.joint_acceleration_limits = four_floats("6,8,10,12")
