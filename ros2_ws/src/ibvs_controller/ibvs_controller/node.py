@@ -118,6 +118,14 @@ class IbvsControllerNode(Node):
             grasp_offset=tuple(declare(self, "grasp_offset", [0.0, 0.06, 0.0],
                                        "tool move from the servo pose to the grasp, flange frame (m, z = descent)")),
             place_joints=tuple(declare(self, "place_joints", [0.0, 0.0, 0.0, 0.0], "taught joints above the fixture")),
+            place_check_tolerance=declare(self, "place_check_tolerance", 0.001, "after placing, look at the part "
+                                          "again: placed further than this from where the tool released it (m), "
+                                          "it is picked and placed again (0: no check)", minimum=0.0, maximum=0.05),
+            place_attempts=declare(self, "place_attempts", 2, "placements tried while the check finds the part off; "
+                                   "then FAULT", minimum=1, maximum=10),
+            place_check_timeout_s=declare(self, "place_check_timeout_s", 5.0, "FAULT when the check has not "
+                                          "converged on the part this long after switching to it (s)", minimum=0.5,
+                                          maximum=60.0),
             enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
                                 read_only=True)), kinematics=self.kinematics, grasp_settings=self._grasp_settings())
@@ -276,7 +284,7 @@ class IbvsControllerNode(Node):
             return step
 
         part = None
-        if ready and self.q is not None and self.task.state in (TaskState.CONVERGED, TaskState.GRASP):
+        if ready and self.q is not None and self.task.observes_part:
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
             q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
             base_t_camera = self.kinematics.forward(self.q if q_then is None else q_then) @ \
@@ -408,9 +416,12 @@ class IbvsControllerNode(Node):
         state = self.task.state
         level = "error" if state == TaskState.FAULT else "warn" if state == TaskState.LOST else "ok"
         saved = self.setpoint_path or "(taught, unsaved)"
+        error = self.task.placement_error
+        task = {"phase": self.task.phase, "placements": self.task.place_attempts_made,
+                "placement_error_mm": "none" if error is None else f"{1e3 * error:.2f}",
+                "setpoint": saved if self.task.pick_setpoint else "none"}
         self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, **self.stage.values(),
-                                                       "phase": self.task.phase,
-                                                       "setpoint": saved if self.task.pick_setpoint else "none"})
+                                                       **task})
 
     def on_shutdown(self) -> None:
         """The last word to the driver: a zero command."""

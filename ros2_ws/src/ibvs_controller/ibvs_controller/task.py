@@ -13,6 +13,12 @@ FAULT on bad input.
 - PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch the tracker to the
   fixture's marker (whatever the part's target model) and servo on it to the place set-point (fine),
   descend, release, lift; then switch the tracker back to the part.
+- PLACE:look / PLACE:check (with ``place_check_tolerance`` > 0): after the lift, move the rig back over
+  where the part was released (the grasp offset undone), switch the tracker to the part, servo on it with the
+  pick set-point and, once converged, measure where it lies. A part further than the tolerance from where
+  the tool released it (a grip off the part's centre, which the tool hides from the cameras while it holds
+  it) is picked again, as a static part, and placed again, up to ``place_attempts`` placements in all; then
+  FAULT (also when the servo has not converged on the part ``place_check_timeout_s`` after the switch).
 
 Joint-space moves are proportional and scaled into the joint velocity limits. :meth:`Task.step` is called
 once per frame with what the node knows (:class:`TaskInputs`) and a function that computes the servo law
@@ -31,6 +37,7 @@ from ibvs_controller.grasp import GraspApproach, GraspSettings, PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
 from scara_description.kinematics import JointLimits, ScaraKinematics, UnreachablePoseError
+from scara_description.transforms import homogeneous, invert_transform
 
 QUILL = 2
 
@@ -78,6 +85,9 @@ class TaskSettings:
     enable_at_s: float = -1.0
     move_gain: float = 2.0
     move_tolerance: float = 0.002
+    place_check_tolerance: float = 0.0
+    place_attempts: int = 2
+    place_check_timeout_s: float = 5.0
 
 
 @dataclass(frozen=True)
@@ -123,12 +133,17 @@ class Task:
     target: np.ndarray | None = None
     suction_request: bool | None = None
     switched_at: float | None = None
+    tracker_on_fixture: bool = False
     auto_enabled: bool = False
     history: list[str] = field(default_factory=list)
     last_command: np.ndarray = field(default_factory=lambda: np.zeros(4))
     approach: GraspApproach | None = None
     grasp_attempts_made: int = 0
     grasp_settings: GraspSettings = field(default_factory=GraspSettings)
+    grip_relation: np.ndarray | None = None
+    released_part: np.ndarray | None = None
+    place_attempts_made: int = 0
+    placement_error: float | None = None
 
     @property
     def status(self) -> str:
@@ -139,7 +154,13 @@ class Task:
     def servoing(self) -> bool:
         """Whether the servo law drives the robot now (on the part or on the fixture)."""
         return self.state in (TaskState.SERVOING, TaskState.CONVERGED) or \
-            (self.state, self.phase) == (TaskState.PLACE, "servo")
+            (self.state == TaskState.PLACE and self.phase in ("servo", "check"))
+
+    @property
+    def observes_part(self) -> bool:
+        """Whether the task wants the part's measured pose (:class:`TaskInputs` ``part``) this frame."""
+        return self.state in (TaskState.CONVERGED, TaskState.GRASP) or \
+            (self.state, self.phase) == (TaskState.PLACE, "check")
 
     def set_state(self, state: TaskState, phase: str = "") -> None:
         """Enter a state (and a phase of GRASP / PLACE / FAULT)."""
@@ -156,6 +177,8 @@ class Task:
         self.approach = None
         self.suction_request = None
         self.grasp_attempts_made = 0
+        self.grip_relation = self.released_part = self.placement_error = None
+        self.place_attempts_made = 0
         self.set_state(TaskState.SERVOING if on else TaskState.IDLE)
         return True, self.state.value
 
@@ -180,28 +203,34 @@ class Task:
         if not self.auto_enabled and 0.0 <= self.settings.enable_at_s <= inputs.now:
             self.auto_enabled = True
             self.enable(True)
-        if self.state == TaskState.IDLE and self.switched_at is not None:
+        if self.state == TaskState.IDLE and self.tracker_on_fixture:
             return _zero(request=SwitchTarget(fixture=False))
         if self.state in (TaskState.IDLE, TaskState.FAULT) or inputs.q is None or not inputs.ready:
             return _zero()
-        placing = self.state == TaskState.PLACE
-        if self.state in (TaskState.SERVOING, TaskState.LOST, TaskState.CONVERGED) or \
-                (placing and self.phase == "servo"):
-            return self._servo(inputs, servo, placing)
+        if (self.state, self.phase) == (TaskState.PLACE, "check") and self.tracker_on_fixture:
+            return _zero(request=SwitchTarget(fixture=False))
+        if self.state in (TaskState.SERVOING, TaskState.LOST, TaskState.CONVERGED) or self.servoing:
+            return self._servo(inputs, servo)
         return self._motion(inputs)
 
-    def _servo(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep], placing: bool) -> TaskStep:
+    def _servo(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
+        placing = (self.state, self.phase) == (TaskState.PLACE, "servo")
+        in_place = self.state == TaskState.PLACE
         setpoint = self.place_setpoint if placing else self.pick_setpoint
         if setpoint is None:
             raise SetPointError("no set-point" + (" for placing (place_setpoint_file)" if placing else
                                                    ": teach one (/ibvs/teach_setpoint) or give setpoint_file"))
-        if placing and inputs.now <= (self.switched_at or 0.0) + self.settings.switch_settle_s:
+        if in_place and inputs.now <= (self.switched_at or 0.0) + self.settings.switch_settle_s:
             return _zero(servo_active=True)
+        if not placing and in_place and inputs.now > self.switched_at + self.settings.place_check_timeout_s:
+            self.set_state(TaskState.FAULT, f"place check: no convergence on the part in "
+                                            f"{self.settings.place_check_timeout_s:g} s")
+            return _zero()
         if not inputs.features_usable:
             lost = self.state != TaskState.LOST
-            if not placing:
+            if not in_place:
                 self.set_state(TaskState.LOST)
-            return _zero(lost=lost, servo_active=placing)
+            return _zero(lost=lost, servo_active=in_place)
         if self.state == TaskState.LOST:
             self.set_state(TaskState.SERVOING)
         if self.state == TaskState.CONVERGED and self.settings.auto_grasp:
@@ -213,6 +242,8 @@ class Task:
         if self.on_servo_error(step.max_point_error_px, inputs.now):
             if placing:
                 self.begin_place_descent(inputs.q)
+            elif in_place:
+                self.check_placement(inputs.q, inputs.part)
             elif self.state == TaskState.SERVOING:
                 self.set_state(TaskState.CONVERGED)
         return TaskStep(command=step.command.velocity, servo=step, servo_active=True)
@@ -249,14 +280,17 @@ class Task:
             if self.suction_request == request.on and q is not None:
                 self.on_suction(success if request.on else True, q)
             return
-        if (self.state, self.phase) == (TaskState.PLACE, "switch"):
+        if (self.state, self.phase) in ((TaskState.PLACE, "switch"), (TaskState.PLACE, "check")):
             if not success:
-                self.set_state(TaskState.FAULT, "the tracker refused to follow the fixture")
+                self.set_state(TaskState.FAULT, f"the tracker refused to follow the "
+                                                f"{'fixture' if request.fixture else 'part'}")
                 return
-            self.switched_at = now
-            self.begin_place_servo()
+            self.switched_at, self.tracker_on_fixture = now, request.fixture
+            self.converged_since = None
+            if request.fixture:
+                self.begin_place_servo()
         elif self.state == TaskState.IDLE:
-            self.switched_at = None
+            self.tracker_on_fixture = False
 
     def on_servo_error(self, max_point_error_px: float, now: float) -> bool:
         """Track convergence; True once every feature has stayed within ``converge_px`` for ``converge_hold_s``."""
@@ -300,6 +334,34 @@ class Task:
         self.grasp_attempts_made += 1
         self.set_state(TaskState.GRASP, "descend")
 
+    def check_placement(self, q: np.ndarray, part: PartObservation | None) -> None:
+        """PLACE:check has converged on the placed part: done when it lies within ``place_check_tolerance`` of
+        where the tool released it; otherwise pick it again while placements are left (then FAULT)."""
+        if part is None:
+            self.set_state(TaskState.FAULT, "place check: the part's pose is not measured")
+            return
+        self.placement_error = float(np.linalg.norm(part.pose[:2] - self.released_part[:2]))
+        if self.placement_error <= self.settings.place_check_tolerance:
+            self.set_state(TaskState.IDLE, "done")
+        elif self.place_attempts_made >= self.settings.place_attempts:
+            self.set_state(TaskState.FAULT, f"placed {1e3 * self.placement_error:.1f} mm off")
+        else:
+            self.grasp_attempts_made = 0
+            self.begin_grasp(q, part)
+
+    def begin_place_check(self, q: np.ndarray) -> None:
+        """After the lift from the fixture: move the rig back over where the part was released (the grasp
+        offset undone in the flange frame), as it was over the part when it converged on it."""
+        offset = np.array([*self.settings.grasp_offset[:2], 0.0])
+        look = self.kinematics.forward(q) @ homogeneous(np.eye(3), -offset)
+        try:
+            self.target = self.kinematics.inverse(look[:3, 3], float(np.arctan2(look[1, 0], look[0, 0])),
+                                                  elbow_up=bool(q[1] >= 0.0))
+        except UnreachablePoseError as exc:
+            self.set_state(TaskState.FAULT, f"place check unreachable: {exc}")
+            return
+        self.set_state(TaskState.PLACE, "look")
+
     def joint_move(self, q: np.ndarray) -> tuple[np.ndarray, bool]:
         """Velocity toward the joint target (scaled into the velocity limits) and whether it is reached."""
         delta = self.target - q
@@ -321,16 +383,29 @@ class Task:
             self.set_state(TaskState.PLACE, "switch")
         elif (self.state, self.phase) == (TaskState.PLACE, "descend"):
             self.suction_request = False
+            self.place_attempts_made += 1
+            if self.grip_relation is not None:
+                released = self.kinematics.forward(q) @ invert_transform(self.grip_relation)
+                self.released_part = np.array([released[0, 3], released[1, 3],
+                                               np.arctan2(released[1, 0], released[0, 0])])
             self.set_state(TaskState.PLACE, "release")
         elif (self.state, self.phase) == (TaskState.PLACE, "lift"):
             self.target = None
-            self.set_state(TaskState.IDLE, "done")
+            if self.settings.place_check_tolerance > 0.0 and self.released_part is not None:
+                self.begin_place_check(q)
+            else:
+                self.set_state(TaskState.IDLE, "done")
+        elif (self.state, self.phase) == (TaskState.PLACE, "look"):
+            self.target = None
+            self.converged_since = None
+            self.set_state(TaskState.PLACE, "check")
 
     def on_suction(self, held: bool, q: np.ndarray) -> None:
         """The driver answered a suction request: lift after grip/release; after a grip that held nothing, lift
         to servo and try again while attempts are left (then FAULT)."""
         self.suction_request = None
         if self.phase == "grip":
+            self.grip_relation = self.approach.part_to_goal if held else None
             self.approach = None
             if not held and self.grasp_attempts_made >= self.settings.grasp_attempts:
                 self.set_state(TaskState.FAULT, "nothing gripped")

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ibvs_controller.control_law import JointCommand
-from ibvs_controller.grasp import PartObservation
+from ibvs_controller.grasp import GraspSettings, PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
 from ibvs_controller.task import QUILL, SetSuction, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
@@ -232,3 +232,73 @@ def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_att
     task.answer(SetSuction(True), second_grip_holds, world.now, world.q)
     assert task.status == ("GRASP:lift" if second_grip_holds else "FAULT:nothing gripped"), \
         "a second grip that holds goes on to place; one that holds nothing was the last attempt"
+
+
+class GrippingWorld(World):
+    """A world whose suction holds the part ``grip_errors[k]`` (m, base x) off the tool at the k-th grip,
+    carries it with the flange and leaves it where it is released; the task's requests are answered."""
+
+    def __init__(self, task: Task, grip_errors: list[float]) -> None:
+        super().__init__(task)
+        self.error_px, self.servo_velocity = 0.5, 0.0
+        self.grip_errors, self.held, self.resting = list(grip_errors), None, None
+
+    def part(self) -> PartObservation:
+        if self.held is not None:
+            pose = KIN.forward(self.q) @ self.held
+        elif self.resting is not None:
+            pose = self.resting
+        else:
+            return super().part()
+        return PartObservation(self.now, np.array([*pose[:3, 3], np.arctan2(pose[1, 0], pose[0, 0])]), np.zeros(2))
+
+    def frame(self):
+        step = super().frame()
+        if isinstance(step.request, SetSuction):
+            if step.request.on:
+                part = self.part().pose
+                matrix = homogeneous(rot_z(part[3]), part[:3] + [self.grip_errors.pop(0), 0.0, 0.0])
+                self.held = np.linalg.inv(KIN.forward(self.q)) @ matrix
+            else:
+                self.resting, self.held = KIN.forward(self.q) @ self.held, None
+            self.task.answer(step.request, True, self.now, self.q)
+        elif isinstance(step.request, SwitchTarget):
+            self.task.answer(step.request, True, self.now, self.q)
+        return step
+
+
+@pytest.mark.parametrize("grip_errors, place_attempts, outcome, placements", [
+    ([0.0004], 2, "IDLE:done", 1),
+    ([0.003, 0.0], 2, "IDLE:done", 2),
+    ([0.003, 0.0], 1, "FAULT:placed 3.", 1),
+    ([0.003, 0.002], 2, "FAULT:placed 2.", 2),
+])
+def test_the_place_check_picks_a_part_placed_off_again_until_its_placements_are_spent(
+        grip_errors, place_attempts, outcome, placements):
+    task = make_task(place_check_tolerance=0.001, place_attempts=place_attempts)
+    task.grasp_settings = GraspSettings(position_tolerance=1e-4)
+    world = GrippingWorld(task, grip_errors)
+    task.enable(True)
+    world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
+    assert task.status.startswith(outcome) and task.place_attempts_made == placements
+    assert task.placement_error == pytest.approx(grip_errors[placements - 1], abs=2e-4)
+    assert task.placement_error == pytest.approx(np.linalg.norm(world.resting[:2, 3] - task.released_part[:2]))
+    look = task.history.index("PLACE:look")
+    assert task.history[:look + 2] == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:lift",
+                                       "PLACE:move", "PLACE:switch", "PLACE:servo", "PLACE:descend",
+                                       "PLACE:release", "PLACE:lift", "PLACE:look", "PLACE:check"]
+    if placements == 2:
+        assert task.history[look + 2:look + 6] == ["GRASP:descend", "GRASP:grip", "GRASP:lift", "PLACE:move"]
+    if outcome == "IDLE:done":
+        assert not task.tracker_on_fixture and world.frame().request is None
+
+
+def test_a_place_check_that_never_sees_the_part_is_a_fault_after_its_timeout():
+    task = make_task(place_check_tolerance=0.001, place_check_timeout_s=1.0)
+    task.grasp_settings = GraspSettings(position_tolerance=1e-4)
+    world = GrippingWorld(task, [0.0])
+    task.enable(True)
+    world.until(lambda s: task.status == "PLACE:check", frames=6000)
+    world.usable = False
+    world.until(lambda s: task.state == TaskState.FAULT, frames=60)
+    assert task.status == "FAULT:place check: no convergence on the part in 1 s"

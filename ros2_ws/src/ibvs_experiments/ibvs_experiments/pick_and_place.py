@@ -132,7 +132,8 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     # where the measured one would depend on when /clock reached the controller
     lookahead = ()
     if args.backend == "serial":
-        controller += ["-p", f"driver_delay_s:={SERIAL_DRIVER_DELAY_S}"]
+        # the camera twin cannot carry the part: nothing is placed to look at
+        controller += ["-p", f"driver_delay_s:={SERIAL_DRIVER_DELAY_S}", "-p", "place_check_tolerance:=0.0"]
     if not args.latency_compensation:
         controller += ["-p", "actuation_horizon_s:=0.0"]
         lookahead = ("-p", "lookahead_s:=0.0")
@@ -491,7 +492,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
                "grasp_time_s": None if held_at is None else held_at - enabled_at,
-               "grasp_attempts": sum(s == "GRASP:descend" for _, s in monitor.status),
+               "grasp_attempts": sum(s == "GRASP:descend" for t, s in monitor.status if held_at is None or t <= held_at),
+               "placements": sum(s == "PLACE:release" for _, s in monitor.status),
                "grasp_misalignment_mm": None, "grasp_yaw_misalignment_deg": None,
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
@@ -514,6 +516,10 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
         report["placement_yaw_error_deg"] = abs(math.degrees(
             (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
+    looked_at = monitor.time_of("PLACE:look")
+    first = None if looked_at is None else monitor.target_pose_at(looked_at)
+    if first is not None:
+        report["first_placement_error_mm"] = 1e3 * math.hypot(first[0] - fixture[0], first[1] - fixture[1])
     report["placement_checked"] = args.backend == "pybullet"
     placed = not report["placement_checked"] or (report.get("placement_error_mm", 1e9) <= args.tolerance_mm
                                                  and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
@@ -729,6 +735,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif "placement_error_mm" in report:
         print(f"  placed within {report['placement_error_mm']:.2f} mm and {report['placement_yaw_error_deg']:.2f} deg "
               f"of the fixture; joint-limit violations: {report['joint_limit_violations']}")
+        if report.get("placements", 1) > 1:
+            print(f"  placed {report['placements']} times: the check found the first placement "
+                  f"{report['first_placement_error_mm']:.2f} mm off the fixture")
     if latency:
         print(f"  image -> command latency across processes: median {latency['median']:.1f} ms, "
               f"p99 {latency['p99']:.1f} ms ({latency['samples']} frames)")
