@@ -64,6 +64,7 @@ TRACKING_ESTIMATORS = ("ekf", "ca", "imm")
 CONVEYOR_PHASE_FRACTION = 0.3
 VERGED_ROW_TOLERANCE_PX = 3.0
 REALTIME_ESTIMATOR = "ca"
+PLACEMENT_TOLERANCE_MM = 2.0  # the runner's --tolerance-mm: a pick succeeds when the part ends this close to the fixture
 
 
 @dataclass
@@ -181,6 +182,8 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
         return {"success": bool(report.get("success")), "grasp_s": report.get("grasp_time_s"),
                 "attempts": report.get("grasp_attempts"), "misalignment_mm": report.get("grasp_misalignment_mm"),
                 "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
+                "placements": report.get("placements"),
+                "first_placement_mm": report.get("first_placement_error_mm", report.get("placement_error_mm")),
                 "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
     setpoint = load_setpoint(folder / "setpoint.yaml")
     times, max_errors, mean_errors = series_errors(series, setpoint.left, setpoint.right, report.get("mode", "stereo"))
@@ -227,9 +230,13 @@ def summary(trials: list[Trial]) -> dict:
         for label, results in labels.items():
             keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "tracking_rms_true_px",
                                 "measurement_error_rms_px", "measurement_bias_px", "convergence_s", "grasp_s",
-                                "attempts", "misalignment_mm", "placement_mm", "placement_deg") if k in results[0]]
+                                "attempts", "misalignment_mm", "first_placement_mm", "placement_mm", "placement_deg",
+                                "placements") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"
+            if "first_placement_mm" in results[0]:
+                first = sum((r.get("first_placement_mm") or 1e9) <= PLACEMENT_TOLERANCE_MM for r in results)
+                cell["first_placements_within_tolerance"] = f"{first}/{len(results)}"
             cell["joint_limit_violations"] = sum(r.get("joint_limit_violations") or 0 for r in results)
             result[group][label] = cell
             print(f"  {label:45s} " + ", ".join(f"{k} {v}" for k, v in cell.items()))
