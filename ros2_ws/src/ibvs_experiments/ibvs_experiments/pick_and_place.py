@@ -143,6 +143,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
     for parameter in args.controller_param or ():
         controller += ["-p", parameter]
     predictor = tuple(item for parameter in args.predictor_param or () for item in ("-p", parameter))
+    tracker = tuple(item for parameter in args.tracker_param or () for item in ("-p", parameter))
     return Profile(name="pick_and_place", description=f"{args.mode} IBVS {args.task}, {args.backend}, {args.time_mode}",
                    use_sim_time=args.backend == "pybullet", nodes=(
         NodeSpec("ibvs_controller", "ibvs_controller", "ibvs_controller_node", (str(controller_params),), 0,
@@ -155,7 +156,7 @@ def build_profile(args: argparse.Namespace, scenario: Path, controller_params: P
                  ("feature_tracker:config/feature_tracker.yaml",), 2,
                  ("-p", f"target_model:={target}", "-p", f"input_images:={args.tracker_input}") +
                  (("-p", f"row_tolerance:={args.row_tolerance}") if args.row_tolerance else ()) +
-                 (fault_remaps(args) if args.tracker_input == "raw" else ())),
+                 (fault_remaps(args) if args.tracker_input == "raw" else ()) + tracker),
         NodeSpec("target_predictor", "target_predictor", "target_predictor_node",
                  ("target_predictor:config/target_predictor.yaml",), 2, ("-p", f"estimator:={args.estimator}", *rig,
                                                                    *lookahead, *predictor))),
@@ -643,6 +644,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "grasp_descent_gain:=20")
     parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
                         help="a target_predictor parameter for this trial (repeatable, given last), e.g. lookahead_s:=0")
+    parser.add_argument("--tracker-param", action="append", metavar="NAME:=VALUE",
+                        help="a feature_tracker parameter for this trial (repeatable, given last), e.g. "
+                             "parallel_sides:=false")
     parser.add_argument("--joint-velocity-limits", type=four_floats, default=None, metavar="S,E,Q,W",
                         help="the robot's joint speed limits for this trial (rad/s; quill m/s), driver and controller")
     parser.add_argument("--joint-acceleration-limits", type=four_floats, default=None, metavar="S,E,Q,W",
