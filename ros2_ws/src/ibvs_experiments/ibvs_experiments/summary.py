@@ -30,6 +30,8 @@ def summary_rows(reports: Sequence[dict]) -> list[str]:
     for report in reports:
         placement = (f"{report['placement_error_mm']:.2f} / {report['placement_yaw_error_deg']:.2f}"
                      if "placement_error_mm" in report else "n/a")
+        if report.get("placements", 1) > 1:
+            placement += f" at placement {report['placements']} (first {report['first_placement_error_mm']:.2f} mm off)"
         latency = report.get("latency_ms", {}).get("median")
         rows.append(f"| {report['mode']} {report['task']}, {report['scenario']}, estimator {report.get('estimator')} | "
                     f"{'SUCCESS' if report['success'] else 'FAILED'} ({report.get('final_state', '')}) | "

@@ -24,6 +24,13 @@ def test_the_summary_has_a_row_and_a_figure_and_exit_code_0(tmp_path, capsys):
     assert "![servo error](summary.png)" in text and (tmp_path / "summary.png").stat().st_size > 10_000
 
 
+def test_a_part_placed_again_after_the_place_check_says_so(tmp_path):
+    path = tmp_path / "report.json"
+    path.write_text(json.dumps(report() | {"placements": 2, "first_placement_error_mm": 1.57}))
+    assert main([str(path), "--out", str(tmp_path / "summary.md")]) == 0
+    assert "| 0.43 / 0.10 at placement 2 (first 1.57 mm off) |" in (tmp_path / "summary.md").read_text()
+
+
 def test_a_failed_trial_or_a_missing_report_fails_the_summary(tmp_path):
     path = tmp_path / "report.json"
     path.write_text(json.dumps(report(success=False)))
