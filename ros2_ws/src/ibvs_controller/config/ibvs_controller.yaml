@@ -25,8 +25,10 @@ ibvs_controller:
     place_joints: [0.0, 0.0, 0.0, 0.0]   # taught joints above the fixture
     place_check_tolerance: 0.001 # after placing, look again: a part further than this (m) from where the tool
                                  # released it is picked and placed again (0: no check)
+    place_check_yaw_tolerance: 0.0175  # rad (1 deg)
     place_attempts: 2            # placements in all while the check finds the part off; then FAULT
     place_check_timeout_s: 5.0   # FAULT when the check has not converged on the part this long after the switch
+    place_stall_s: 0.5           # a place descent stalled this long above the place height releases there
     rig_offset: [0.0, 0.06, 0.0] # rig centre in the flange frame (m)
     rig_baseline: 0.06
     rig_verge_angle: 0.0

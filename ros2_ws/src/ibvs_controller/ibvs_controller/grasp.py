@@ -33,7 +33,7 @@ from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import JointLimits, ScaraKinematics
-from scara_description.transforms import homogeneous, invert_transform, rot_z
+from scara_description.transforms import homogeneous, invert_transform, rot_z, wrap_angle, yaw_of
 
 QUILL = 2
 PLANAR_JOINTS = (0, 1, 3)
@@ -110,10 +110,6 @@ def _pose_matrix(pose: np.ndarray) -> np.ndarray:
     return homogeneous(rot_z(pose[3]), pose[:3])
 
 
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
-
-
 @dataclass(frozen=True)
 class GraspSettings:
     """Gains and tolerances of the approach."""
@@ -161,7 +157,7 @@ class GraspApproach:
         if part.time <= self.part.time:
             return
         pose = part.pose.copy()
-        pose[3] = self.part.pose[3] + self.settings.yaw_blend * _wrap(part.pose[3] - self.part.pose[3])
+        pose[3] = self.part.pose[3] + self.settings.yaw_blend * wrap_angle(part.pose[3] - self.part.pose[3])
         self.part = PartObservation(part.time, pose, part.velocity)
 
     def goal(self, t: float) -> np.ndarray:
@@ -178,7 +174,7 @@ class GraspApproach:
         goal = self.goal(t)
         flange = self.kinematics.forward(q)
         planar_error = goal[:2, 3] - flange[:2, 3]
-        yaw_error = _wrap(np.arctan2(goal[1, 0], goal[0, 0]) - np.arctan2(flange[1, 0], flange[0, 0]))
+        yaw_error = wrap_angle(yaw_of(goal) - yaw_of(flange))
         distance = float(np.linalg.norm(planar_error))
         twist = np.array([*self.part.velocity, 0.0]) + gain * np.array([*planar_error, yaw_error])
         jacobian = self.kinematics.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]

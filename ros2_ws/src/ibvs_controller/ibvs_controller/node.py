@@ -121,11 +121,15 @@ class IbvsControllerNode(Node):
             place_check_tolerance=declare(self, "place_check_tolerance", 0.001, "after placing, look at the part "
                                           "again: placed further than this from where the tool released it (m), "
                                           "it is picked and placed again (0: no check)", minimum=0.0, maximum=0.05),
+            place_check_yaw_tolerance=declare(self, "place_check_yaw_tolerance", 0.0175, "the check's yaw "
+                                              "tolerance (rad)", minimum=0.001, maximum=0.5),
             place_attempts=declare(self, "place_attempts", 2, "placements tried while the check finds the part off; "
                                    "then FAULT", minimum=1, maximum=10),
             place_check_timeout_s=declare(self, "place_check_timeout_s", 5.0, "FAULT when the check has not "
                                           "converged on the part this long after switching to it (s)", minimum=0.5,
                                           maximum=60.0),
+            place_stall_s=declare(self, "place_stall_s", 0.5, "a place descent whose quill comes no closer to the "
+                                  "place height for this long releases there (s)", minimum=0.05, maximum=10.0),
             enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "
                                 "this time (s; reproducible trials in lockstep); < 0: off", minimum=-1.0, maximum=1e9,
                                 read_only=True)), kinematics=self.kinematics, grasp_settings=self._grasp_settings())
@@ -418,7 +422,8 @@ class IbvsControllerNode(Node):
         saved = self.setpoint_path or "(taught, unsaved)"
         error = self.task.placement_error
         task = {"phase": self.task.phase, "placements": self.task.place_attempts_made,
-                "placement_error_mm": "none" if error is None else f"{1e3 * error:.2f}",
+                "placement_error_mm": "none" if error is None else f"{1e3 * error[0]:.2f}",
+                "placement_yaw_error_deg": "none" if error is None else f"{np.degrees(error[1]):.2f}",
                 "setpoint": saved if self.task.pick_setpoint else "none"}
         self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, **self.stage.values(),
                                                        **task})

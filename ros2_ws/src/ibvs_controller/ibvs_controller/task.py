@@ -12,12 +12,14 @@ FAULT on bad input.
   the part again, up to ``grasp_attempts`` attempts in all; then FAULT.
 - PLACE: move in joint space to the taught approach ``place_joints`` (coarse), switch the tracker to the
   fixture's marker (whatever the part's target model) and servo on it to the place set-point (fine),
-  descend, release, lift; then switch the tracker back to the part.
+  descend, release, lift; then switch the tracker back to the part. A descent that stalls above the place
+  height (``place_stall_s`` without progress) releases there.
 - PLACE:look / PLACE:check (with ``place_check_tolerance`` > 0): after the lift, move the rig back over
-  where the part was released (the grasp offset undone), switch the tracker to the part, servo on it with the
-  pick set-point and, once converged, measure where it lies. A part further than the tolerance from where
-  the tool released it (a grip off the part's centre, which the tool hides from the cameras while it holds
-  it) is picked again, as a static part, and placed again, up to ``place_attempts`` placements in all; then
+  where the part was released (the grasp offset undone), switch the tracker to the part and servo on it with
+  the pick set-point. Once converged, a grasp from there would put the tool over the part: when that is
+  further than the tolerances from where the tool released it (a grip off the part's centre, which the tool
+  hides from the cameras while it holds it), the part is picked again, as a static part, and placed again,
+  up to ``place_attempts`` placements in all; then
   FAULT (also when the servo has not converged on the part ``place_check_timeout_s`` after the switch).
 
 Joint-space moves are proportional and scaled into the joint velocity limits. :meth:`Task.step` is called
@@ -37,9 +39,10 @@ from ibvs_controller.grasp import GraspApproach, GraspSettings, PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
 from scara_description.kinematics import JointLimits, ScaraKinematics, UnreachablePoseError
-from scara_description.transforms import homogeneous, invert_transform
+from scara_description.transforms import homogeneous, wrap_angle, yaw_of
 
 QUILL = 2
+STALL_PROGRESS = 2e-4  # m of quill travel that counts as progress toward the place height
 
 
 class TaskState(StrEnum):
@@ -86,8 +89,10 @@ class TaskSettings:
     move_gain: float = 2.0
     move_tolerance: float = 0.002
     place_check_tolerance: float = 0.0
+    place_check_yaw_tolerance: float = 0.0175
     place_attempts: int = 2
     place_check_timeout_s: float = 5.0
+    place_stall_s: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -140,10 +145,10 @@ class Task:
     approach: GraspApproach | None = None
     grasp_attempts_made: int = 0
     grasp_settings: GraspSettings = field(default_factory=GraspSettings)
-    grip_relation: np.ndarray | None = None
-    released_part: np.ndarray | None = None
+    release_flange: np.ndarray | None = None
+    closest_descent: tuple[float, float] | None = None
     place_attempts_made: int = 0
-    placement_error: float | None = None
+    placement_error: tuple[float, float] | None = None
 
     @property
     def status(self) -> str:
@@ -177,7 +182,7 @@ class Task:
         self.approach = None
         self.suction_request = None
         self.grasp_attempts_made = 0
-        self.grip_relation = self.released_part = self.placement_error = None
+        self.release_flange = self.placement_error = None
         self.place_attempts_made = 0
         self.set_state(TaskState.SERVOING if on else TaskState.IDLE)
         return True, self.state.value
@@ -269,10 +274,21 @@ class Task:
         if self.target is None:
             return _zero()
         velocity, reached = self.joint_move(inputs.q)
-        if reached:
+        if reached or self.touched_down(inputs.now, inputs.q):
             self.advance(inputs.q)
             return _zero()
         return TaskStep(command=velocity)
+
+    def touched_down(self, now: float, q: np.ndarray) -> bool:
+        """PLACE:descend: whether the quill has come no closer to its target for ``place_stall_s`` (the part
+        rests on something above the place height, e.g. a fixture wall under a part gripped off its centre):
+        then it releases there, and the place check finds the part off."""
+        if (self.state, self.phase) != (TaskState.PLACE, "descend"):
+            return False
+        remaining = abs(float(self.target[QUILL] - q[QUILL]))
+        if self.closest_descent is None or remaining < self.closest_descent[0] - STALL_PROGRESS:
+            self.closest_descent = (remaining, now)
+        return now - self.closest_descent[1] >= self.settings.place_stall_s
 
     def answer(self, request: ServiceRequest, success: bool, now: float, q: np.ndarray | None) -> None:
         """The node's service call for ``request`` has returned ``success``."""
@@ -308,6 +324,7 @@ class Task:
 
     def begin_place_descent(self, q: np.ndarray) -> None:
         """Converged above the fixture: descend by the grasp descent."""
+        self.closest_descent = None
         self.target = q.copy()
         self.target[QUILL] += self.descent
         self.set_state(TaskState.PLACE, "descend")
@@ -326,7 +343,7 @@ class Task:
                                  self.grasp_settings)
         goal = approach.goal(part.time)
         try:
-            self.kinematics.inverse(goal[:3, 3], float(np.arctan2(goal[1, 0], goal[0, 0])), elbow_up=bool(q[1] >= 0.0))
+            self.kinematics.inverse(goal[:3, 3], yaw_of(goal), elbow_up=bool(q[1] >= 0.0))
         except UnreachablePoseError as exc:
             self.set_state(TaskState.FAULT, f"grasp unreachable: {exc}")
             return
@@ -335,16 +352,19 @@ class Task:
         self.set_state(TaskState.GRASP, "descend")
 
     def check_placement(self, q: np.ndarray, part: PartObservation | None) -> None:
-        """PLACE:check has converged on the placed part: done when it lies within ``place_check_tolerance`` of
-        where the tool released it; otherwise pick it again while placements are left (then FAULT)."""
-        if part is None:
-            self.set_state(TaskState.FAULT, "place check: the part's pose is not measured")
-            return
-        self.placement_error = float(np.linalg.norm(part.pose[:2] - self.released_part[:2]))
-        if self.placement_error <= self.settings.place_check_tolerance:
+        """PLACE:check has converged on the placed part: where a grasp would now put the tool (the flange moved
+        by ``grasp_offset``, as for the first grasp) against where the tool released it, in position and yaw.
+        Done within ``place_check_tolerance`` and ``place_check_yaw_tolerance``; otherwise pick the part again
+        while placements are left (then FAULT). The servo's convergence is the measurement: the static
+        pick's accuracy, whatever offset the set-point teaches between the rig and the part."""
+        grasp = self.kinematics.forward(q) @ homogeneous(np.eye(3), np.array(self.settings.grasp_offset, dtype=float))
+        distance = float(np.linalg.norm(grasp[:2, 3] - self.release_flange[:2, 3]))
+        yaw = abs(wrap_angle(yaw_of(grasp) - yaw_of(self.release_flange)))
+        self.placement_error = (distance, yaw)
+        if distance <= self.settings.place_check_tolerance and yaw <= self.settings.place_check_yaw_tolerance:
             self.set_state(TaskState.IDLE, "done")
         elif self.place_attempts_made >= self.settings.place_attempts:
-            self.set_state(TaskState.FAULT, f"placed {1e3 * self.placement_error:.1f} mm off")
+            self.set_state(TaskState.FAULT, f"placed {1e3 * distance:.1f} mm, {np.degrees(yaw):.1f} deg off")
         else:
             self.grasp_attempts_made = 0
             self.begin_grasp(q, part)
@@ -355,7 +375,7 @@ class Task:
         offset = np.array([*self.settings.grasp_offset[:2], 0.0])
         look = self.kinematics.forward(q) @ homogeneous(np.eye(3), -offset)
         try:
-            self.target = self.kinematics.inverse(look[:3, 3], float(np.arctan2(look[1, 0], look[0, 0])),
+            self.target = self.kinematics.inverse(look[:3, 3], yaw_of(look),
                                                   elbow_up=bool(q[1] >= 0.0))
         except UnreachablePoseError as exc:
             self.set_state(TaskState.FAULT, f"place check unreachable: {exc}")
@@ -384,14 +404,11 @@ class Task:
         elif (self.state, self.phase) == (TaskState.PLACE, "descend"):
             self.suction_request = False
             self.place_attempts_made += 1
-            if self.grip_relation is not None:
-                released = self.kinematics.forward(q) @ invert_transform(self.grip_relation)
-                self.released_part = np.array([released[0, 3], released[1, 3],
-                                               np.arctan2(released[1, 0], released[0, 0])])
+            self.release_flange = self.kinematics.forward(q)
             self.set_state(TaskState.PLACE, "release")
         elif (self.state, self.phase) == (TaskState.PLACE, "lift"):
             self.target = None
-            if self.settings.place_check_tolerance > 0.0 and self.released_part is not None:
+            if self.settings.place_check_tolerance > 0.0:
                 self.begin_place_check(q)
             else:
                 self.set_state(TaskState.IDLE, "done")
@@ -405,7 +422,6 @@ class Task:
         to servo and try again while attempts are left (then FAULT)."""
         self.suction_request = None
         if self.phase == "grip":
-            self.grip_relation = self.approach.part_to_goal if held else None
             self.approach = None
             if not held and self.grasp_attempts_made >= self.settings.grasp_attempts:
                 self.set_state(TaskState.FAULT, "nothing gripped")
@@ -414,6 +430,7 @@ class Task:
             self.target[QUILL] -= self.descent
             self.set_state(TaskState.GRASP, "lift" if held else "retry")
         elif self.phase == "release":
+            servo_height = self.target[QUILL] - self.descent  # where the descent began (a stalled one stops short)
             self.target = q.copy()
-            self.target[QUILL] -= self.descent
+            self.target[QUILL] = servo_height
             self.set_state(TaskState.PLACE, "lift")

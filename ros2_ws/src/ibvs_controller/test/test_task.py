@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ibvs_controller.control_law import JointCommand
-from ibvs_controller.grasp import GraspSettings, PartObservation
+from ibvs_controller.grasp import PartObservation
 from ibvs_controller.servo import ServoStep
 from ibvs_controller.setpoint import SetPoint, SetPointError
 from ibvs_controller.task import QUILL, SetSuction, SwitchTarget, Task, TaskInputs, TaskSettings, TaskState
@@ -236,12 +236,15 @@ def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_att
 
 class GrippingWorld(World):
     """A world whose suction holds the part ``grip_errors[k]`` (m, base x) off the tool at the k-th grip,
-    carries it with the flange and leaves it where it is released; the task's requests are answered."""
+    carries it with the flange and leaves it where it is released; the servo on the pick set-point puts the
+    rig over a resting part at once (the grasp offset away from its grasp pose, at the height it is at); the
+    task's requests are answered."""
 
     def __init__(self, task: Task, grip_errors: list[float]) -> None:
         super().__init__(task)
         self.error_px, self.servo_velocity = 0.5, 0.0
         self.grip_errors, self.held, self.resting = list(grip_errors), None, None
+        self.part_to_grasp = None
 
     def part(self) -> PartObservation:
         if self.held is not None:
@@ -252,13 +255,23 @@ class GrippingWorld(World):
             return super().part()
         return PartObservation(self.now, np.array([*pose[:3, 3], np.arctan2(pose[1, 0], pose[0, 0])]), np.zeros(2))
 
+    def servo(self, setpoint: SetPoint) -> ServoStep:
+        if self.resting is not None and self.task.phase == "check":
+            offset = homogeneous(np.eye(3), np.array(self.task.settings.grasp_offset))
+            over = self.resting @ self.part_to_grasp @ np.linalg.inv(offset)
+            over[2, 3] = KIN.forward(self.q)[2, 3]
+            self.q = KIN.inverse(over[:3, 3], float(np.arctan2(over[1, 0], over[0, 0])), elbow_up=True)
+        return super().servo(setpoint)
+
     def frame(self):
         step = super().frame()
         if isinstance(step.request, SetSuction):
             if step.request.on:
                 part = self.part().pose
-                matrix = homogeneous(rot_z(part[3]), part[:3] + [self.grip_errors.pop(0), 0.0, 0.0])
-                self.held = np.linalg.inv(KIN.forward(self.q)) @ matrix
+                exact = homogeneous(rot_z(part[3]), part[:3])
+                self.part_to_grasp = np.linalg.inv(exact) @ KIN.forward(self.q)
+                self.held = np.linalg.inv(KIN.forward(self.q)) @ exact @ homogeneous(
+                    np.eye(3), [self.grip_errors.pop(0), 0.0, 0.0])
             else:
                 self.resting, self.held = KIN.forward(self.q) @ self.held, None
             self.task.answer(step.request, True, self.now, self.q)
@@ -270,19 +283,18 @@ class GrippingWorld(World):
 @pytest.mark.parametrize("grip_errors, place_attempts, outcome, placements", [
     ([0.0004], 2, "IDLE:done", 1),
     ([0.003, 0.0], 2, "IDLE:done", 2),
-    ([0.003, 0.0], 1, "FAULT:placed 3.", 1),
-    ([0.003, 0.002], 2, "FAULT:placed 2.", 2),
+    ([0.003, 0.0], 1, "FAULT:placed 3.0 mm", 1),
+    ([0.003, 0.002], 2, "FAULT:placed 2.0 mm", 2),
 ])
 def test_the_place_check_picks_a_part_placed_off_again_until_its_placements_are_spent(
         grip_errors, place_attempts, outcome, placements):
     task = make_task(place_check_tolerance=0.001, place_attempts=place_attempts)
-    task.grasp_settings = GraspSettings(position_tolerance=1e-4)
     world = GrippingWorld(task, grip_errors)
     task.enable(True)
     world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
-    assert task.status.startswith(outcome) and task.place_attempts_made == placements
-    assert task.placement_error == pytest.approx(grip_errors[placements - 1], abs=2e-4)
-    assert task.placement_error == pytest.approx(np.linalg.norm(world.resting[:2, 3] - task.released_part[:2]))
+    assert task.status.startswith(outcome) and task.place_attempts_made == placements, task.status
+    distance, yaw = task.placement_error
+    assert distance == pytest.approx(grip_errors[placements - 1], abs=1e-6) and yaw == pytest.approx(0.0, abs=1e-6)
     look = task.history.index("PLACE:look")
     assert task.history[:look + 2] == ["SERVOING", "CONVERGED", "GRASP:descend", "GRASP:grip", "GRASP:lift",
                                        "PLACE:move", "PLACE:switch", "PLACE:servo", "PLACE:descend",
@@ -293,12 +305,46 @@ def test_the_place_check_picks_a_part_placed_off_again_until_its_placements_are_
         assert not task.tracker_on_fixture and world.frame().request is None
 
 
+def test_the_place_check_also_measures_the_yaw_and_is_off_without_a_tolerance():
+    task = make_task(place_check_tolerance=0.001, place_attempts=1)
+    world = GrippingWorld(task, [0.0])
+    task.enable(True)
+    world.until(lambda s: task.status == "PLACE:check", frames=6000)
+    world.resting = world.resting @ homogeneous(rot_z(np.radians(3.0)), np.zeros(3))
+    world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=600)
+    assert task.status.startswith("FAULT:placed") and task.status.endswith(" mm, 3.0 deg off")
+    assert task.placement_error[1] == pytest.approx(np.radians(3.0))
+    unchecked = make_task()
+    world = GrippingWorld(unchecked, [0.003])
+    unchecked.enable(True)
+    world.until(lambda s: unchecked.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
+    assert unchecked.status == "IDLE:done" and "PLACE:look" not in unchecked.history
+
+
 def test_a_place_check_that_never_sees_the_part_is_a_fault_after_its_timeout():
     task = make_task(place_check_tolerance=0.001, place_check_timeout_s=1.0)
-    task.grasp_settings = GraspSettings(position_tolerance=1e-4)
     world = GrippingWorld(task, [0.0])
     task.enable(True)
     world.until(lambda s: task.status == "PLACE:check", frames=6000)
     world.usable = False
     world.until(lambda s: task.state == TaskState.FAULT, frames=60)
     assert task.status == "FAULT:place check: no convergence on the part in 1 s"
+
+
+def test_a_place_descent_that_stalls_above_the_place_height_releases_there_and_the_check_finds_it():
+    task = make_task(place_check_tolerance=0.001, place_stall_s=0.5)
+    world = GrippingWorld(task, [0.004, 0.0])
+    task.enable(True)
+    world.until(lambda s: task.status == "PLACE:descend", frames=6000)
+    blocked_at = world.q[QUILL] + 0.5 * task.descent
+    stalled = world.until(lambda s: world.q[QUILL] >= blocked_at, frames=300)
+    assert stalled.command[QUILL] > 0.0
+    began = world.now
+    for _ in range(300):
+        world.frame()
+        world.q[QUILL] = min(world.q[QUILL], blocked_at)
+        if task.status != "PLACE:descend":
+            break
+    assert task.status == "PLACE:release" and 0.5 <= world.now - began <= 0.6
+    world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
+    assert task.status == "IDLE:done" and task.place_attempts_made == 2

@@ -28,6 +28,16 @@ def rot_z(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def wrap_angle(angle: float) -> float:
+    """``angle`` (rad) wrapped into [-pi, pi)."""
+    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def yaw_of(transform: np.ndarray) -> float:
+    """The rotation about z of a 4x4 (or 3x3) transform whose z axis is vertical (rad)."""
+    return float(np.arctan2(transform[1, 0], transform[0, 0]))
+
+
 def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     """4x4 transform from a 3x3 rotation and a 3-vector translation."""
     transform = np.eye(4)

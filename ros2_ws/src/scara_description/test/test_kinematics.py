@@ -8,7 +8,7 @@ import pytest
 from finite_difference import central_difference_jacobian
 from ibvs_core.errors import IbvsInputError
 from scara_description.kinematics import InvalidJointStateError, JointLimits, ScaraKinematics, UnreachablePoseError
-from scara_description.transforms import vee
+from scara_description.transforms import vee, wrap_angle, yaw_of
 
 KIN = ScaraKinematics()
 
@@ -93,3 +93,11 @@ def test_inconsistent_limits_are_refused():
         ScaraKinematics(lower=np.zeros(4), upper=np.zeros(4))
     with pytest.raises(IbvsInputError):
         ScaraKinematics(velocity_limits=np.array([1.0, 1.0, 0.0, 1.0]))
+
+
+@pytest.mark.parametrize("angle, wrapped", [(0.0, 0.0), (3.0, 3.0), (3.5, 3.5 - 2 * np.pi), (-7.0, -7.0 + 2 * np.pi),
+                                            (np.pi, -np.pi)])
+def test_angles_wrap_into_minus_pi_to_pi_and_the_yaw_is_read_from_the_forward_kinematics(angle, wrapped):
+    assert wrap_angle(angle) == pytest.approx(wrapped)
+    q = np.array([0.4, -0.9, 0.03, 0.7])
+    assert yaw_of(ScaraKinematics().forward(q)) == pytest.approx(wrap_angle(q[0] + q[1] + q[3]))
