@@ -183,6 +183,7 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
                 "attempts": report.get("grasp_attempts"), "misalignment_mm": report.get("grasp_misalignment_mm"),
                 "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
                 "placements": report.get("placements"),
+                "cycle_s": next((t for t, state in series.get("states", []) if state == "IDLE:done"), None),
                 "first_placement_mm": report.get("first_placement_error_mm", report.get("placement_error_mm")),
                 "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
     setpoint = load_setpoint(folder / "setpoint.yaml")
@@ -231,7 +232,7 @@ def summary(trials: list[Trial]) -> dict:
             keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "tracking_rms_true_px",
                                 "measurement_error_rms_px", "measurement_bias_px", "convergence_s", "grasp_s",
                                 "attempts", "misalignment_mm", "first_placement_mm", "placement_mm", "placement_deg",
-                                "placements") if k in results[0]]
+                                "placements", "cycle_s") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"
             if "first_placement_mm" in results[0]:

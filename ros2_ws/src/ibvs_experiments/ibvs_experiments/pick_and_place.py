@@ -493,6 +493,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
                "grasp_time_s": None if held_at is None else held_at - enabled_at,
+               "cycle_time_s": None if monitor.time_of("IDLE:done") is None else monitor.time_of("IDLE:done") - enabled_at,
                "grasp_attempts": sum(s == "GRASP:descend" for t, s in monitor.status if held_at is None or t <= held_at),
                "placements": sum(s == "PLACE:release" for _, s in monitor.status),
                "grasp_misalignment_mm": None, "grasp_yaw_misalignment_deg": None,
