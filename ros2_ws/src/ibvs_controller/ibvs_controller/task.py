@@ -22,7 +22,8 @@ FAULT on bad input.
   up to ``place_attempts`` placements in all; then
   FAULT (also when the servo has not converged on the part ``place_check_timeout_s`` after the switch).
 
-Joint-space moves are proportional and scaled into the joint velocity limits. :meth:`Task.step` is called
+Joint-space moves run as fast as the joint velocity limits allow while every joint can brake to its target
+within its acceleration limit, and proportionally near it (``joint_move``). :meth:`Task.step` is called
 once per frame with what the node knows (:class:`TaskInputs`) and a function that computes the servo law
 for a set-point; it returns the joint command and, where the task waits on a service, the request
 (:class:`SwitchTarget`, :class:`SetSuction`) that the node sends and answers through :meth:`Task.answer`.
@@ -43,6 +44,7 @@ from scara_description.transforms import homogeneous, wrap_angle, yaw_of
 
 QUILL = 2
 STALL_PROGRESS = 2e-4  # m of quill travel that counts as progress toward the place height
+MOVE_BRAKING = 0.8  # share of the acceleration limits a joint-space move plans to brake with
 
 
 class TaskState(StrEnum):
@@ -86,7 +88,7 @@ class TaskSettings:
     place_joints: tuple[float, ...] = ()
     switch_settle_s: float = 0.1
     enable_at_s: float = -1.0
-    move_gain: float = 2.0
+    move_gain: float = 8.0
     move_tolerance: float = 0.002
     place_check_tolerance: float = 0.0
     place_check_yaw_tolerance: float = 0.0175
@@ -383,10 +385,17 @@ class Task:
         self.set_state(TaskState.PLACE, "look")
 
     def joint_move(self, q: np.ndarray) -> tuple[np.ndarray, bool]:
-        """Velocity toward the joint target (scaled into the velocity limits) and whether it is reached."""
+        """Velocity toward the joint target and whether it is reached: along the straight line in joint space,
+        at ``move_gain`` times the remaining distance, but no faster than the velocity limits and than every
+        joint can brake to the target at ``MOVE_BRAKING`` of its acceleration limit (``sqrt(2 b a d)``)."""
         delta = self.target - q
-        reached = bool(np.abs(delta).max() < self.settings.move_tolerance)
-        velocity, _ = JointLimits.from_kinematics(self.kinematics).scale_into_velocity(self.settings.move_gain * delta)
+        distance = np.abs(delta)
+        reached = bool(distance.max() < self.settings.move_tolerance)
+        limits = JointLimits.from_kinematics(self.kinematics)
+        moving = distance > 0.0
+        rates = np.sqrt(2.0 * MOVE_BRAKING * limits.acceleration[moving] / distance[moving])
+        rate = min(self.settings.move_gain, float(rates.min())) if moving.any() else 0.0
+        velocity, _ = limits.scale_into_velocity(rate * delta)
         return velocity, reached
 
     def advance(self, q: np.ndarray) -> None:

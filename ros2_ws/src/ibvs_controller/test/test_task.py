@@ -348,3 +348,28 @@ def test_a_place_descent_that_stalls_above_the_place_height_releases_there_and_t
     assert task.status == "PLACE:release" and 0.5 <= world.now - began <= 0.6
     world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
     assert task.status == "IDLE:done" and task.place_attempts_made == 2
+
+
+@pytest.mark.parametrize("joint, travel", [(0, 0.5), (1, -0.8), (2, 0.05), (3, 1.5)])
+def test_a_joint_space_move_is_near_time_optimal_within_the_limits_and_does_not_overshoot(joint, travel):
+    """The trapezoid at the velocity and acceleration limits is the fastest move; the law brakes at 0.8 of
+    the acceleration limit and ends proportionally, at 30 Hz."""
+    task = make_task()
+    world = World(task)
+    task.enable(True)
+    task.set_state(TaskState.PLACE, "move")
+    task.target = world.q.copy()
+    task.target[joint] += travel
+    v, a = KIN.velocity_limits[joint], KIN.acceleration_limits[joint]
+    fastest = abs(travel) / v + v / a if abs(travel) > v * v / a else 2.0 * np.sqrt(abs(travel) / a)
+    began, previous, furthest = world.now, np.zeros(4), 0.0
+    while task.status == "PLACE:move":
+        step = world.frame()
+        assert np.all(np.abs(step.command) <= KIN.velocity_limits + 1e-12)
+        assert np.all(np.abs(step.command - previous) <= KIN.acceleration_limits * PERIOD + 1e-12)
+        previous = step.command
+        furthest = max(furthest, np.sign(travel) * (world.q[joint] - task.target[joint]) if task.target is not None
+                       else furthest)
+        assert world.now - began < 3.0 * fastest + 0.5
+    assert world.now - began < 1.45 * fastest + 0.1, (world.now - began, fastest)
+    assert furthest < task.settings.move_tolerance
