@@ -41,7 +41,6 @@ SPIN = "while True: pass"
 PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "separate_raw", False),
         ("lockstep_640", "idle", "composed", False), ("lockstep_640", "idle", "composed_raw", False),
         ("lockstep_640", "idle", "composed_pipeline", False),
-        ("lockstep_640", "idle", "separate_raw_one_thread", False), ("lockstep_640", "idle", "composed_raw_one_thread", False),
         ("realtime_320", "idle", "separate", False), ("realtime_320", "idle", "separate_raw", False),
         ("realtime_320", "idle", "composed_pipeline", False),
         ("realtime_320", "busy", "separate", False), ("realtime_320", "busy", "separate", True)]
@@ -49,15 +48,11 @@ PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "s
 the other. Layouts: ``separate`` processes, ``composed`` (every node in one process, the simulator too; no
 loop in realtime, where its physics holds the interpreter lock) and ``composed_pipeline`` (the driver in its
 own process), the tracker on stereo_camera's rectified pair; ``_raw``: the tracker detects on the raw pair and
-rectifies only its feature points (the default since 2026-12-16); ``_one_thread``: the tracker searches the two
-images one after the other (``parallel_sides:=false``; on two threads is the default since 2026-12-17)."""
+rectifies only its feature points (the default since 2026-12-16)."""
 LAYOUT_ARGUMENTS = {"separate": ["--tracker-input", "rectified"], "separate_raw": ["--tracker-input", "raw"],
                     "composed": ["--composed", "--tracker-input", "rectified"],
                     "composed_raw": ["--composed", "--tracker-input", "raw"],
-                    "composed_pipeline": ["--composed", "pipeline", "--tracker-input", "rectified"],
-                    "separate_raw_one_thread": ["--tracker-input", "raw", "--tracker-param", "parallel_sides:=false"],
-                    "composed_raw_one_thread": ["--composed", "--tracker-input", "raw", "--tracker-param",
-                                                "parallel_sides:=false"]}
+                    "composed_pipeline": ["--composed", "pipeline", "--tracker-input", "rectified"]}
 
 
 def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_latency: int | None,

@@ -20,4 +20,3 @@ feature_tracker:
     roi_margin_px: 24.0          # smallest margin of that window (px)
     roi_margin_fraction: 0.5     # margin as a fraction of the features' extent
     roi_full_search_every: 0     # frames between whole-image searches anyway (0: only when lost)
-    parallel_sides: true         # search the right image on a second thread while the left is searched

@@ -6,15 +6,13 @@ points (:mod:`feature_tracker.raw_points`), or with ``input_images: rectified`` 
 ``stereo/*/camera_info_rect`` either way. Publishes ``/features/stereo`` (PointCloud2, fields of
 :mod:`ibvs_common.feature_cloud`, header = the left image's), ``/features/debug_image`` (rgb8 overlay of the
 image detected on, drawn only while someone subscribes) and per-second ``/diagnostics``. Each image is
-searched in a window around the features it last held (:mod:`feature_tracker.region`), whole when they are lost;
-the right image on a second thread while the left is searched (``parallel_sides``).
+searched in a window around the features it last held (:mod:`feature_tracker.region`), whole when they are lost.
 """
 from __future__ import annotations
 
 import time
 from collections import Counter
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import cv2
@@ -86,9 +84,6 @@ class FeatureTrackerNode(Node):
         self.use_windows = declare(self, "roi_search", True, "search a window around the last features (whole "
                                    "image when lost); false: every image whole", read_only=True)
         self._detectors = self._make_detectors()
-        self._right_worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="right_image") if declare(
-            self, "parallel_sides", True, "detect in the right image on a second thread while the left is searched "
-            "(OpenCV releases the GIL: the two searches overlap on two cores)", read_only=True) else None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
         self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
@@ -177,12 +172,8 @@ class FeatureTrackerNode(Node):
             self._stats["no_baseline_in_camera_info"] += 1
             return
         detectors = self._detectors or {side: self.target for side in SIDES}
-
-        def detect(side: int) -> np.ndarray:
-            return detectors[SIDES[side]].detect(preprocess(greys[side], self.denoise, self.sharpen), colours[side])
-
-        right = self._right_worker.submit(detect, 1) if self._right_worker else None
-        detected = [detect(0), detect(1) if right is None else right.result()]
+        detected = [detectors[side].detect(preprocess(grey, self.denoise, self.sharpen), bgr)
+                    for side, grey, bgr in zip(SIDES, greys, colours)]
         if self._detectors:
             self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
         left_px, right_px = detected if not self.raw_input else (
@@ -225,11 +216,6 @@ class FeatureTrackerNode(Node):
             message = f"waiting for {'raw' if self.raw_input else 'rectified'} images"
         self._diagnostics.publish(level, message, values)
         self._stats.clear()
-
-    def on_shutdown(self) -> None:
-        """Let the right image's thread finish its search."""
-        if self._right_worker is not None:
-            self._right_worker.shutdown(wait=True)
 
 
 def main(args: Sequence[str] | None = None) -> int:

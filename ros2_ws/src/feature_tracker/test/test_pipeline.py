@@ -23,14 +23,12 @@ def pose_matrix(msg):
     return transform
 
 
-@pytest.mark.parametrize("part, input_images, distortion, parallel_sides", [
-    ("aruco", "rectified", None, False), ("round_part", "rectified", None, True), ("aruco", "raw", None, True),
-    ("aruco", "raw", C920_DISTORTION, True)])
-def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path, part, input_images, distortion,
-                                                       parallel_sides):
+@pytest.mark.parametrize("part, input_images, distortion", [
+    ("aruco", "rectified", None), ("round_part", "rectified", None), ("aruco", "raw", None),
+    ("aruco", "raw", C920_DISTORTION)])
+def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path, part, input_images, distortion):
     """Detected on the rectified pair, or on the raw pair with only the points rectified (a lens with the
-    distortion of a C920 too: the raw points must be undistorted and rectified right); the two images searched
-    on two threads, or one after the other."""
+    distortion of a C920 too: the raw points must be undistorted and rectified right)."""
     scenario = tmp_path / "scenario.yaml"
     camera = CAMERA if distortion is None else CAMERA.replace("}", f", distortion: {list(distortion)}}}")
     scenario.write_text(f"name: vision\npart: {part}\npart_start: [0.268, 0.223, 0.4]\n{camera}")
@@ -43,8 +41,7 @@ def test_features_match_ground_truth_through_the_graph(ros_env, probe, tmp_path,
                       ["-p", f"scenario_file:={scenario}", "-p", "renderer:=tiny"]) as driver, \
             node_process("stereo_camera", "stereo_camera_node", ros_env, []) as camera, \
             node_process("feature_tracker", "feature_tracker_node", ros_env,
-                         ["-p", f"target_model:={part}", "-p", f"input_images:={input_images}",
-                          "-p", f"parallel_sides:={str(parallel_sides).lower()}"]) as tracker:
+                         ["-p", f"target_model:={part}", "-p", f"input_images:={input_images}"]) as tracker:
         assert wait_until(probe, lambda: len(clouds) >= 3 and key(clouds[-1]) in targets and key(clouds[-1])
                           in cameras, 60.0), (driver.lines[-3:], camera.lines[-3:], tracker.lines[-3:])
     cloud = clouds[-1]

@@ -647,7 +647,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="a target_predictor parameter for this trial (repeatable, given last), e.g. lookahead_s:=0")
     parser.add_argument("--tracker-param", action="append", metavar="NAME:=VALUE",
                         help="a feature_tracker parameter for this trial (repeatable, given last), e.g. "
-                             "parallel_sides:=false")
+                             "roi_search:=false")
     parser.add_argument("--joint-velocity-limits", type=four_floats, default=None, metavar="S,E,Q,W",
                         help="the robot's joint speed limits for this trial (rad/s; quill m/s), driver and controller")
     parser.add_argument("--joint-acceleration-limits", type=four_floats, default=None, metavar="S,E,Q,W",
