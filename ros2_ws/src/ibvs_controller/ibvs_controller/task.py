@@ -222,14 +222,15 @@ class Task:
 
     def _servo(self, inputs: TaskInputs, servo: Callable[[SetPoint], ServoStep]) -> TaskStep:
         placing = (self.state, self.phase) == (TaskState.PLACE, "servo")
-        in_place = self.state == TaskState.PLACE
+        checking = (self.state, self.phase) == (TaskState.PLACE, "check")
+        in_place = placing or checking
         setpoint = self.place_setpoint if placing else self.pick_setpoint
         if setpoint is None:
             raise SetPointError("no set-point" + (" for placing (place_setpoint_file)" if placing else
                                                    ": teach one (/ibvs/teach_setpoint) or give setpoint_file"))
         if in_place and inputs.now <= (self.switched_at or 0.0) + self.settings.switch_settle_s:
             return _zero(servo_active=True)
-        if not placing and in_place and inputs.now > self.switched_at + self.settings.place_check_timeout_s:
+        if checking and inputs.now > self.switched_at + self.settings.place_check_timeout_s:
             self.set_state(TaskState.FAULT, f"place check: no convergence on the part in "
                                             f"{self.settings.place_check_timeout_s:g} s")
             return _zero()
@@ -249,7 +250,7 @@ class Task:
         if self.on_servo_error(step.max_point_error_px, inputs.now):
             if placing:
                 self.begin_place_descent(inputs.q)
-            elif in_place:
+            elif checking:
                 self.check_placement(inputs.q, inputs.part)
             elif self.state == TaskState.SERVOING:
                 self.set_state(TaskState.CONVERGED)
