@@ -183,7 +183,7 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
                 "attempts": report.get("grasp_attempts"), "misalignment_mm": report.get("grasp_misalignment_mm"),
                 "placement_mm": report.get("placement_error_mm"), "placement_deg": report.get("placement_yaw_error_deg"),
                 "placements": report.get("placements"),
-                "cycle_s": next((t for t, state in series.get("states", []) if state == "IDLE:done"), None),
+                "cycle_s": next((t for t, state in series.get("states", []) if state.startswith("IDLE:done")), None),
                 "first_placement_mm": report.get("first_placement_error_mm", report.get("placement_error_mm")),
                 "final_state": report.get("final_state"), "joint_limit_violations": report.get("joint_limit_violations")}
     setpoint = load_setpoint(folder / "setpoint.yaml")

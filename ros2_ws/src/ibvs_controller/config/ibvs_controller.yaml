@@ -27,7 +27,7 @@ ibvs_controller:
                                  # released it is picked and placed again (0: no check)
     place_check_yaw_tolerance: 0.0175  # rad (1 deg)
     place_attempts: 2            # placements in all while the check finds the part off; then FAULT
-    place_check_timeout_s: 5.0   # FAULT when the check has not converged on the part this long after the switch
+    place_check_timeout_s: 5.0   # not converged on the part this long after the switch: IDLE:done, unchecked
     place_stall_s: 0.5           # a place descent stalled this long above the place height releases there
     rig_offset: [0.0, 0.06, 0.0] # rig centre in the flange frame (m)
     rig_baseline: 0.06

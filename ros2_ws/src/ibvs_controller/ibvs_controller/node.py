@@ -125,9 +125,9 @@ class IbvsControllerNode(Node):
                                               "tolerance (rad)", minimum=0.001, maximum=0.5),
             place_attempts=declare(self, "place_attempts", 2, "placements tried while the check finds the part off; "
                                    "then FAULT", minimum=1, maximum=10),
-            place_check_timeout_s=declare(self, "place_check_timeout_s", 5.0, "FAULT when the check has not "
-                                          "converged on the part this long after switching to it (s)", minimum=0.5,
-                                          maximum=60.0),
+            place_check_timeout_s=declare(self, "place_check_timeout_s", 5.0, "a check that has not converged "
+                                          "on the part this long after switching to it ends unchecked "
+                                          "(IDLE:done, unchecked) (s)", minimum=0.5, maximum=60.0),
             place_stall_s=declare(self, "place_stall_s", 0.5, "a place descent whose quill comes no closer to the "
                                   "place height for this long releases there (s)", minimum=0.05, maximum=10.0),
             enable_at_s=declare(self, "enable_at_s", -1.0, "enable the servo at the first frame stamped at or after "

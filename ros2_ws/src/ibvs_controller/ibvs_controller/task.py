@@ -20,7 +20,8 @@ FAULT on bad input.
   further than the tolerances from where the tool released it (a grip off the part's centre, which the tool
   hides from the cameras while it holds it), the part is picked again, as a static part, and placed again,
   up to ``place_attempts`` placements in all; then
-  FAULT (also when the servo has not converged on the part ``place_check_timeout_s`` after the switch).
+  FAULT. A check that has not converged on the part ``place_check_timeout_s`` after the switch (the part not
+  seen) ends as before the check, in ``IDLE:done, unchecked``.
 
 Joint-space moves run as fast as the joint velocity limits allow while every joint can brake to its target
 within its acceleration limit, and proportionally near it (``joint_move``). :meth:`Task.step` is called
@@ -231,8 +232,7 @@ class Task:
         if in_place and inputs.now <= (self.switched_at or 0.0) + self.settings.switch_settle_s:
             return _zero(servo_active=True)
         if checking and inputs.now > self.switched_at + self.settings.place_check_timeout_s:
-            self.set_state(TaskState.FAULT, f"place check: no convergence on the part in "
-                                            f"{self.settings.place_check_timeout_s:g} s")
+            self.set_state(TaskState.IDLE, "done, unchecked")
             return _zero()
         if not inputs.features_usable:
             lost = self.state != TaskState.LOST

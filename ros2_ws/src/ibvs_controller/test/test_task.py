@@ -321,14 +321,14 @@ def test_the_place_check_also_measures_the_yaw_and_is_off_without_a_tolerance():
     assert unchecked.status == "IDLE:done" and "PLACE:look" not in unchecked.history
 
 
-def test_a_place_check_that_never_sees_the_part_is_a_fault_after_its_timeout():
+def test_a_place_check_that_never_sees_the_part_ends_unchecked_after_its_timeout():
     task = make_task(place_check_tolerance=0.001, place_check_timeout_s=1.0)
     world = GrippingWorld(task, [0.0])
     task.enable(True)
     world.until(lambda s: task.status == "PLACE:check", frames=6000)
     world.usable = False
-    world.until(lambda s: task.state == TaskState.FAULT, frames=60)
-    assert task.status == "FAULT:place check: no convergence on the part in 1 s"
+    world.until(lambda s: task.state == TaskState.IDLE, frames=60)
+    assert task.status == "IDLE:done, unchecked" and task.placement_error is None
 
 
 def test_a_place_descent_that_stalls_above_the_place_height_releases_there_and_the_check_finds_it():

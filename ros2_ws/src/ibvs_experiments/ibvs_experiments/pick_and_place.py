@@ -482,7 +482,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     if args.task == "track":
         _track(args, node, monitor, pipeline, scenario, enabled_at, report)
         return
-    done = lambda: (monitor.state in ("IDLE:done",) or monitor.state.startswith("FAULT") or
+    done = lambda: (monitor.state.startswith("IDLE:done") or monitor.state.startswith("FAULT") or
                     monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
     wait_until(node, done, args.wall_timeout)
     settle = monitor.sim_time
@@ -525,7 +525,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     report["placement_checked"] = args.backend == "pybullet"
     placed = not report["placement_checked"] or (report.get("placement_error_mm", 1e9) <= args.tolerance_mm
                                                  and report.get("placement_yaw_error_deg", 1e9) <= args.tolerance_deg)
-    report["success"] = bool(monitor.state == "IDLE:done" and report["joint_limit_violations"] == 0 and placed)
+    report["placement_unchecked"] = monitor.state == "IDLE:done, unchecked"
+    report["success"] = bool(monitor.state.startswith("IDLE:done") and report["joint_limit_violations"] == 0 and placed)
 
 
 def predictor_ready(monitor: Monitor) -> bool:
@@ -740,6 +741,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif "placement_error_mm" in report:
         print(f"  placed within {report['placement_error_mm']:.2f} mm and {report['placement_yaw_error_deg']:.2f} deg "
               f"of the fixture; joint-limit violations: {report['joint_limit_violations']}")
+        if report.get("placement_unchecked"):
+            print("  the place check did not see the part: the placement is unchecked")
         if report.get("placements", 1) > 1:
             print(f"  placed {report['placements']} times: the check found the first placement "
                   f"{report['first_placement_error_mm']:.2f} mm off the fixture")
