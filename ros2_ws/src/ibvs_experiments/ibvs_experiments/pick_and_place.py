@@ -56,6 +56,7 @@ from ibvs_experiments.trial_metrics import (
     tracking_figures,
 )
 from scara_description.kinematics import ScaraKinematics
+from scara_description.transforms import wrap_angle
 from scara_driver_sim.scenario import SMALL_CAMERA, load_scenario
 from target_predictor.estimators import ESTIMATORS
 
@@ -254,7 +255,7 @@ class Monitor:
         x, y, yaw = pose
         flange = ScaraKinematics().forward(q)
         tip = flange @ np.array([0.0, 0.0, TOOL_LENGTH, 1.0])
-        relative_yaw = (math.atan2(flange[1, 0], flange[0, 0]) - yaw + math.pi) % (2.0 * math.pi) - math.pi
+        relative_yaw = wrap_angle(math.atan2(flange[1, 0], flange[0, 0]) - yaw)
         return 1e3 * math.hypot(tip[0] - x, tip[1] - y), math.degrees(relative_yaw)
 
     def target_pose_at(self, stamp: float) -> tuple[float, float, float] | None:
@@ -487,13 +488,13 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     wait_until(node, done, args.wall_timeout)
     settle = monitor.sim_time
     wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
-    converged_at, held_at = monitor.time_of("CONVERGED"), monitor.time_of("GRASP:lift")
+    converged_at, held_at, done_at = (monitor.time_of(s) for s in ("CONVERGED", "GRASP:lift", "IDLE:done"))
     gripped_at = monitor.last_time_of("GRASP:grip", before=held_at)
     report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
                "final_state": monitor.state, "dead_nodes": pipeline.dead(),
                "convergence_time_s": None if converged_at is None else converged_at - enabled_at,
                "grasp_time_s": None if held_at is None else held_at - enabled_at,
-               "cycle_time_s": None if monitor.time_of("IDLE:done") is None else monitor.time_of("IDLE:done") - enabled_at,
+               "cycle_time_s": None if done_at is None else done_at - enabled_at,
                "grasp_attempts": sum(s == "GRASP:descend" for t, s in monitor.status if held_at is None or t <= held_at),
                "placements": sum(s == "PLACE:release" for _, s in monitor.status),
                "grasp_misalignment_mm": None, "grasp_yaw_misalignment_deg": None,
@@ -517,7 +518,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         p = monitor.target_pose.pose.position
         report["placement_error_mm"] = 1e3 * math.hypot(p.x - fixture[0], p.y - fixture[1])
         report["placement_yaw_error_deg"] = abs(math.degrees(
-            (yaw_of(monitor.target_pose) - fixture[2] + math.pi) % (2 * math.pi) - math.pi))
+            wrap_angle(yaw_of(monitor.target_pose) - fixture[2])))
     looked_at = monitor.time_of("PLACE:look")
     first = None if looked_at is None else monitor.target_pose_at(looked_at)
     if first is not None:
