@@ -29,7 +29,7 @@ class TargetConfigError(IbvsInputError):
 EDGE_SAMPLES = 24
 EDGE_STEP = 0.25
 EDGE_WINDOW = 6
-DISC_RIM_PX = 1.6
+DISC_RIM_PX = 1.4
 EDGE_FRACTIONS = np.linspace(0.15, 0.85, EDGE_SAMPLES)
 NEXT_CORNER = [1, 2, 3, 0]
 PREVIOUS_CORNER = [3, 0, 1, 2]
@@ -165,11 +165,12 @@ class RoundPartTarget:
 
     @staticmethod
     def _round(stat: np.ndarray) -> bool:
-        """A disc fills about pi/4 of its bounding box, more when pixelated and thresholded by about its rim of
-        ``DISC_RIM_PX`` over its width (a disc 7 px across can fill its box whole); squares, bars and
-        crescents do not."""
+        """A disc fills about pi/4 of its bounding box; more when pixelated, because the box can be up to
+        ``DISC_RIM_PX`` narrower than the disc (a point-sampled disc 18.8 px across can have an 18 px box:
+        it fills 0.90 of it), so the bound is pi/4 (1 + 2 rim / width). Squares from 11 px, bars and
+        crescents do not pass."""
         w, h = stat[cv2.CC_STAT_WIDTH], stat[cv2.CC_STAT_HEIGHT]
-        fullest = min(1.0, math.pi / 4.0 + DISC_RIM_PX / max(w, h))
+        fullest = min(1.0, math.pi / 4.0 * (1.0 + 2.0 * DISC_RIM_PX / max(w, h)))
         return 0.6 <= stat[cv2.CC_STAT_AREA] / float(w * h) <= fullest and 0.6 <= w / h <= 1.0 / 0.6
 
     def _best_pattern(self, centres: np.ndarray, areas: np.ndarray) -> list[int] | None:

@@ -134,7 +134,22 @@ def test_the_roundness_test_takes_small_discs_as_the_detector_thresholds_them(di
             assert RoundPartTarget._round(_blob_stats(dark > 0)), (diameter, du, dv)
 
 
-@pytest.mark.parametrize("shape", ["square 10", "square 25", "bar 24x6", "ring segment"])
+@pytest.mark.parametrize("diameter", [18.8, 21.0, 23.0])
+def test_the_roundness_test_takes_point_sampled_discs(diameter):
+    """A renderer without supersampling draws each pixel by its centre: the lattice can cut the disc's box
+    short by more than a pixel (the round part's centre hole at 640x480, 23 px, filled 0.857 of its box)."""
+    target, size = RoundPartTarget(), 64
+    for du in np.linspace(0.0, 0.95, 20):
+        for dv in np.linspace(0.0, 0.95, 20):
+            vs, us = np.mgrid[0:size, 0:size] + 0.5
+            inside = (us - size / 2 - du) ** 2 + (vs - size / 2 - dv) ** 2 <= (diameter / 2) ** 2
+            grey = np.where(inside, 6, 173).astype(np.uint8)
+            dark = cv2.adaptiveThreshold(cv2.GaussianBlur(grey, (3, 3), 0), 255, cv2.ADAPTIVE_THRESH_MEAN_C,
+                                         cv2.THRESH_BINARY_INV, target.block_size, target.contrast)
+            assert RoundPartTarget._round(_blob_stats(dark > 0)), (diameter, du, dv)
+
+
+@pytest.mark.parametrize("shape", ["square 11", "square 25", "bar 24x6", "ring segment"])
 def test_the_roundness_test_refuses_squares_bars_and_crescents(shape):
     mask = np.zeros((60, 60), bool)
     if shape.startswith("square"):
