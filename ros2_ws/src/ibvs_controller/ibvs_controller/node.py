@@ -2,7 +2,8 @@
 
 Answers every ``/features/stereo`` message (or, with ``feedforward`` on, every ``/target/prediction``
 message of the target predictor) while enabled, with a command stamped with that message's (= the
-image's) stamp: the servo law while SERVOING, joint-space moves in GRASP / PLACE, zero otherwise. With
+image's) stamp, once the joint state of that stamp has come (:mod:`ibvs_common.joint_state_wait`: at most
+``joint_state_wait_s``): the servo law while SERVOING, joint-space moves in GRASP / PLACE, zero otherwise. With
 ``feedforward`` the law uses the predicted features and subtracts their target-motion velocity (Eq. 30);
 ``integral_gain`` > 0 adds the integral term of Eq. 31 with anti-windup. Both switch at run time.
 Reports each step on ``/ibvs/step`` (DiagnosticArray: error norm, condition number, command, limit),
@@ -28,6 +29,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import from_cloud, from_prediction_cloud
+from ibvs_common.joint_state_wait import JointStateWait
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare, declare_kinematics
 from ibvs_common.qos import LATEST_FRAME
@@ -153,6 +155,10 @@ class IbvsControllerNode(Node):
         self.counters = {"steps": 0, "lost": 0, "faults": 0, "stale_frames": 0, "last_fault": ""}
         self.last_answer: np.ndarray | None = None
         self.last_step: dict[str, str] = {}
+        self._frames = JointStateWait(self, self.joint_history, declare(
+            self, "joint_state_wait_s", 0.05, "wait this long (wall s) for the joint state of a frame's stamp "
+            "before answering with the last one", minimum=0.0, maximum=0.5, read_only=True),
+            lambda frame: self._answer(*frame))
         self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
         self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, LATEST_FRAME)
         self.create_subscription(JointState, "joint_states", self._on_joints, 10)
@@ -225,14 +231,15 @@ class IbvsControllerNode(Node):
             self._count_fault(str(exc))
             return
         self.joint_history.add(stamp_to_seconds(msg.header.stamp), self.q, np.zeros(4) if qdot is None else qdot)
+        self._frames.flush()
 
     def _on_features(self, msg: PointCloud2) -> None:
         if not self.feedforward:
-            self._answer(msg, from_cloud)
+            self._frames.add(stamp_to_seconds(msg.header.stamp), (msg, from_cloud))
 
     def _on_prediction(self, msg: PointCloud2) -> None:
         if self.feedforward:
-            self._answer(msg, from_prediction_cloud)
+            self._frames.add(stamp_to_seconds(msg.header.stamp), (msg, from_prediction_cloud))
 
     def _answer(self, msg: PointCloud2, unpack) -> None:
         """One frame's command. A frame seen again (a lockstep resend) gets the same answer, not a second step
@@ -426,7 +433,8 @@ class IbvsControllerNode(Node):
                 "placement_yaw_error_deg": "none" if error is None else f"{np.degrees(error[1]):.2f}",
                 "setpoint": saved if self.task.pick_setpoint else "none"}
         self._diagnostics.publish(level, state.value, {**self.counters, **self.last_step, **self.stage.values(),
-                                                       **task})
+                                                       "frames_before_joint_state": self._frames.waited,
+                                                       "joint_state_waits_expired": self._frames.expired, **task})
 
     def on_shutdown(self) -> None:
         """The last word to the driver: a zero command."""

@@ -13,7 +13,7 @@ The estimator and its noise settings change at run time (the tracks restart).
 from __future__ import annotations
 
 import time
-from collections import Counter, deque
+from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
@@ -25,6 +25,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import FeatureCloudError, from_cloud, to_prediction_cloud
+from ibvs_common.joint_state_wait import JointStateWait
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_FRAME
@@ -100,12 +101,9 @@ class TargetPredictorNode(Node):
         self._prediction_pub = self.create_publisher(PointCloud2, "target/prediction", 10)
         self._diagnostics = DiagnosticsPublisher(self, "prediction")
         self.create_timer(1.0, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.joint_wait = declare(self, "joint_state_wait_s", 0.05, "wait this long (wall s) for the joint state "
-                                  "of a frame's stamp before extrapolating the last one", minimum=0.0, maximum=0.5,
-                                  read_only=True)
-        self._waiting: deque[tuple[float, PointCloud2]] = deque()
-        self._wait_timer = self.create_timer(0.01, self._flush_waiting, clock=Clock(clock_type=ClockType.STEADY_TIME),
-                                             autostart=False)
+        self._frames = JointStateWait(self, self.history, declare(
+            self, "joint_state_wait_s", 0.05, "wait this long (wall s) for the joint state of a frame's stamp "
+            "before extrapolating the last one", minimum=0.0, maximum=0.5, read_only=True), self._process)
 
     def _estimator_settings(self, changed: dict) -> EstimatorSettings:
         return EstimatorSettings(**{name: changed.get(name, self.get_parameter(name).value)
@@ -131,21 +129,7 @@ class TargetPredictorNode(Node):
             self.counters["bad_joint_states"] += 1
             return
         self.history.add(stamp_to_seconds(msg.header.stamp), q, np.zeros(len(q)) if qdot is None else qdot)
-        self._flush_waiting()
-
-    def _flush_waiting(self) -> None:
-        """Process the frames whose joint state has come, or that have waited ``joint_state_wait_s``; the
-        timer that polls runs only while a frame waits."""
-        while self._waiting:
-            arrived, msg = self._waiting[0]
-            if not self.history.covers(stamp_to_seconds(msg.header.stamp)) and \
-                    time.monotonic() - arrived < self.joint_wait:
-                if self._wait_timer.is_canceled():
-                    self._wait_timer.reset()
-                return
-            self._waiting.popleft()
-            self._process(msg)
-        self._wait_timer.cancel()
+        self._frames.flush()
 
     def _camera_pose(self, q: np.ndarray) -> np.ndarray:
         return self.kinematics.forward(q) @ flange_to_rectified_left(self.rig, self.infos["left"])
@@ -153,8 +137,7 @@ class TargetPredictorNode(Node):
     def _on_features(self, msg: PointCloud2) -> None:
         """Frames wait (in order) for the joint state of their stamp, so the camera pose is interpolated, not
         extrapolated: the result then does not depend on which topic's message came first."""
-        self._waiting.append((time.monotonic(), msg))
-        self._flush_waiting()
+        self._frames.add(stamp_to_seconds(msg.header.stamp), msg)
 
     def _process(self, msg: PointCloud2) -> None:
         started = time.perf_counter()
@@ -202,7 +185,8 @@ class TargetPredictorNode(Node):
         values = {"estimator": self.estimator, **self.counters, **{k: f"{v:.3f}" if isinstance(v, float) else v
                                                                   for k, v in self.last_frame.items()},
                   "resets": tracker.reset_count if tracker else 0, "features": tracker.count if tracker else 0,
-                  "latency_s": f"{self.latency.value:.4f}",
+                  "latency_s": f"{self.latency.value:.4f}", "frames_before_joint_state": self._frames.waited,
+                  "joint_state_waits_expired": self._frames.expired,
                   "lookahead_s": f"{self.lookahead if self.lookahead >= 0 else self.latency.value:.4f}",
                   **self.stage.values()}
         if tracker is None or self.counters["frames"] == 0:
