@@ -98,6 +98,11 @@ SERIAL_DRIVER_DELAY_S = 0.05
 """Command -> applied over the serial link (its 100 Hz cycle and pty buffering, docs/hardware.md)."""
 FIRMWARES = {"emulator": "scara_driver_sim.firmware_emulator", "avr": "scara_driver_sim.firmware_sim"}
 ENABLE_AT_S = 1.0
+SERIES_DEPTH = 1000
+"""Queue depth of the subscriptions whose every message goes into the report: a runner starved of the CPU
+for a few frames must not lose samples (with depth 10 a lockstep rerun could miss a step the first run had)."""
+STEP_GRACE_S = 2.0
+"""Wall time a tracking trial waits, after its end, for the servo steps up to the end."""
 
 
 def reproducible(args: argparse.Namespace) -> bool:
@@ -219,14 +224,14 @@ class Monitor:
         self.pixels_by_stamp: dict[float, np.ndarray] = {}
         self.predictor_status: list[dict[str, str]] = []
         self.target_poses: dict[float, tuple[float, float, float]] = {}
-        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
-        node.create_subscription(String, "/ibvs/status", self._on_status, 50)
-        node.create_subscription(JointState, "/joint_states", self._on_joints, 50)
-        node.create_subscription(PoseStamped, "/sim/target_pose", self._on_target_pose, 10)
-        node.create_subscription(DiagnosticArray, "/ibvs/step", self._on_step, 10)
+        node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, SERIES_DEPTH)
+        node.create_subscription(String, "/ibvs/status", self._on_status, SERIES_DEPTH)
+        node.create_subscription(JointState, "/joint_states", self._on_joints, SERIES_DEPTH)
+        node.create_subscription(PoseStamped, "/sim/target_pose", self._on_target_pose, SERIES_DEPTH)
+        node.create_subscription(DiagnosticArray, "/ibvs/step", self._on_step, SERIES_DEPTH)
         node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
-        node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, 50)
-        node.create_subscription(PointCloud2, "/features/stereo", self._on_features, 10)
+        node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, SERIES_DEPTH)
+        node.create_subscription(PointCloud2, "/features/stereo", self._on_features, SERIES_DEPTH)
         if rectified_images:
             node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
                                      qos_profile_sensor_data)
@@ -544,12 +549,15 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     """Servo on the part for ``--duration`` sim seconds; convergence and tracking figures into ``report``."""
     from ibvs_common.graph import wait_until
 
-    wait_until(node, lambda: monitor.sim_time - enabled_at > args.duration or monitor.state.startswith("FAULT")
+    end = enabled_at + args.duration
+    wait_until(node, lambda: monitor.sim_time > end or monitor.state.startswith("FAULT")
                or bool(pipeline.dead()), args.wall_timeout)
+    # the joint state past the end can come before the last steps (another publisher): wait for a step past it
+    wait_until(node, lambda: bool(monitor.steps) and monitor.steps[-1][0] >= end, STEP_GRACE_S)
     spec = load_scenario(scenario)
     window_end = spec.path.length / spec.path.speed if spec.path.type == "conveyor" and spec.path.speed > 0 \
         else float("inf")
-    selected = [k for k, step in enumerate(monitor.steps) if enabled_at <= step[0] < window_end]
+    selected = [k for k, step in enumerate(monitor.steps) if enabled_at <= step[0] < min(window_end, end)]
     steps = np.array([monitor.steps[k] for k in selected]).reshape(-1, 4)
     setpoint = load_setpoint(Path(args.out) / "setpoint.yaml")
     pixels = measured_pixels(monitor, selected, setpoint.count)
