@@ -7,6 +7,7 @@
   <maintainer email="ibvs@example.com">Stereo IBVS maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <depend>ibvs_core</depend>
   <depend>ibvs_common</depend>
   <depend>scara_description</depend>
   <depend>rclpy</depend>

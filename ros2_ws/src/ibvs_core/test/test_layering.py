@@ -66,3 +66,17 @@ def test_a_core_module_reaches_no_ros_import(core):
 
 def test_the_check_finds_a_ros_import_through_another_module():
     assert ros_imports(SRC / "ibvs_controller/ibvs_controller/node.py", set())
+
+
+@pytest.mark.parametrize("package", sorted(FIRST_PARTY))
+def test_a_package_declares_the_first_party_packages_it_imports(package):
+    """colcon orders the build, and rosdep the install, by package.xml: an import of another of the product's
+    packages that only works through a third one's dependency breaks when that one drops it."""
+    import xml.etree.ElementTree as ElementTree
+
+    manifest = ElementTree.parse(SRC / package / "package.xml").getroot()
+    declared = {element.text for tag in ("depend", "exec_depend", "build_depend") for element in manifest.iter(tag)}
+    imported = {module.split(".")[0] for path in (SRC / package / package).rglob("*.py")
+                for module in imported_modules(path)}
+    missing = sorted((imported & FIRST_PARTY) - declared - {package})
+    assert not missing, f"{package}/package.xml does not declare {missing}"

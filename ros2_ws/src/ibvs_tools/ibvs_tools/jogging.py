@@ -14,6 +14,7 @@ import numpy as np
 
 from ibvs_core.errors import IbvsInputError
 from scara_description.kinematics import JOINT_NAMES, ScaraKinematics
+from scara_description.transforms import wrap_angle
 
 TOOL_AXES = ("x", "y", "z", "yaw")
 JOINT_KEYS = {"u": (0, 1), "j": (0, -1), "i": (1, 1), "k": (1, -1), "o": (2, 1), "l": (2, -1), "p": (3, 1),
@@ -138,7 +139,7 @@ class MoveStep:
                 yaw -= self.delta  # the flange z points down: a turn about it is a turn about -z of the base
             position = flange[:3, 3] + flange[:3, :3] @ offset
             target = kinematics.inverse(position, yaw, elbow_up=bool(q[1] >= 0.0))
-            target[3] = q[3] + (target[3] - q[3] + np.pi) % (2 * np.pi) - np.pi
+            target[3] = q[3] + wrap_angle(target[3] - q[3])
         if not kinematics.within_limits(target):
             raise JogError(f"the step {self} leaves the joint limits (target {np.round(target, 4).tolist()})")
         return target

@@ -14,7 +14,7 @@ import numpy as np
 
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
-from scara_description.transforms import homogeneous, rot_x, rot_z
+from scara_description.transforms import homogeneous, rot_x, rot_z, wrap_angle
 
 JOINT_NAMES = ("shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint")
 
@@ -160,8 +160,8 @@ class ScaraKinematics:
             raise UnreachablePoseError(f"({x:.3f}, {y:.3f}) is outside the SCARA's reach")
         elbow = np.arccos(cos_elbow) * (1.0 if elbow_up else -1.0)
         shoulder = np.arctan2(y, x) - np.arctan2(a2 * np.sin(elbow), a1 + a2 * np.cos(elbow))
-        shoulder = (shoulder + np.pi) % (2.0 * np.pi) - np.pi
-        wrist = (yaw - shoulder - elbow + np.pi) % (2.0 * np.pi) - np.pi
+        shoulder = wrap_angle(shoulder)
+        wrist = wrap_angle(yaw - shoulder - elbow)
         q = np.array([shoulder, elbow, self.flange_height - z, wrist])
         if np.any(q < self.lower) or np.any(q > self.upper):
             raise UnreachablePoseError(f"pose needs joints {q} outside the limits")
