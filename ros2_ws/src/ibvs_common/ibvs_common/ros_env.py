@@ -1,7 +1,8 @@
 """The ROS environment every process of the product runs with (nodes, launcher, tests, CI).
 
 - ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: DDS discovery stays on this machine;
-- ``ROS_DOMAIN_ID``: given per run (tests and the launcher pick a fresh one so parallel runs don't mix);
+- ``ROS_DOMAIN_ID``: given per run (tests and the launcher pick a fresh one, not in use on this machine, so
+  parallel runs don't mix);
 - ``ROS_LOG_DIR``: inside the work tree or a temporary directory, never ``~/.ros``;
 - ``FASTRTPS_DEFAULT_PROFILES_FILE``: the shipped Fast DDS profile (large SHM segment, UDP on 127.0.0.1);
 - ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp``.
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import random
+import socket
 import tempfile
 from collections.abc import Mapping, MutableMapping
 from importlib import resources
@@ -26,6 +28,9 @@ LARGEST_DOMAIN_ID = 232
 DISCOVERY_RANGE = "LOCALHOST"
 RMW_IMPLEMENTATION = "rmw_fastrtps_cpp"
 MAX_DOMAIN_ID = 101
+DOMAIN_DRAWS = 20
+PROBED_PARTICIPANTS = 4
+RTPS_PORT_BASE, RTPS_DOMAIN_GAIN, RTPS_PARTICIPANT_GAIN, RTPS_METATRAFFIC_UNICAST_OFFSET = 7400, 250, 2, 10
 
 
 def fastdds_profile_path() -> Path:
@@ -33,9 +38,25 @@ def fastdds_profile_path() -> Path:
     return Path(str(resources.files("ibvs_common").joinpath("fastdds_localhost.xml"))).resolve()
 
 
+def domain_in_use(domain_id: int, participants: int = PROBED_PARTICIPANTS) -> bool:
+    """Whether a DDS participant of ``domain_id`` runs on this machine: one of the first participants'
+    metatraffic unicast ports (RTPS: 7400 + 250 domain + 10 + 2 participant) is bound."""
+    for participant in range(participants):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind(("0.0.0.0", RTPS_PORT_BASE + RTPS_DOMAIN_GAIN * domain_id + RTPS_METATRAFFIC_UNICAST_OFFSET
+                            + RTPS_PARTICIPANT_GAIN * participant))
+            except OSError:
+                return True
+    return False
+
+
 def pick_domain_id() -> int:
-    """A domain id in 1..101 for a new run (random, seeded by the process id and time)."""
-    return random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little")).randint(1, MAX_DOMAIN_ID)
+    """A domain id in 1..101 for a new run: random (seeded by the process id and the OS), and not one that
+    another run on this machine uses, when a free one is found within a few draws."""
+    rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
+    candidates = [rng.randint(1, MAX_DOMAIN_ID) for _ in range(DOMAIN_DRAWS)]
+    return next((domain for domain in candidates if not domain_in_use(domain)), candidates[0])
 
 
 def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None = None,

@@ -1,4 +1,8 @@
 """The product's ROS environment: forced for launched processes, defaults-only for hand-started nodes."""
+import os
+
+import pytest
+
 from ibvs_common.ros_env import apply_ros_environment, fastdds_profile_path, main, ros_environment
 
 
@@ -31,3 +35,14 @@ def test_shell_exports(capsys):
     assert main(["--domain-id", "9", "--log-dir", "/tmp/l"]) == 0
     out = capsys.readouterr().out
     assert "export ROS_DOMAIN_ID='9'" in out and "export ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'" in out
+
+
+@pytest.mark.ros
+def test_a_domain_with_a_participant_is_in_use_and_a_fresh_pick_avoids_it(probe):
+    from ibvs_common.ros_env import MAX_DOMAIN_ID, domain_in_use, pick_domain_id
+
+    taken = int(os.environ["ROS_DOMAIN_ID"])
+    assert domain_in_use(taken), "the probe node's own domain"
+    free = [d for d in range(1, MAX_DOMAIN_ID + 1) if not domain_in_use(d)]
+    assert free, "some domain is free"
+    assert all(pick_domain_id() != taken for _ in range(20))

@@ -224,13 +224,16 @@ class Monitor:
         self.pixels_by_stamp: dict[float, np.ndarray] = {}
         self.predictor_status: list[dict[str, str]] = []
         self.target_poses: dict[float, tuple[float, float, float]] = {}
+        self.command_stamp: float | None = None
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, SERIES_DEPTH)
+        # before /ibvs/status: of the two ready at once, the executor takes the first made (the controller
+        # publishes a frame's command, then its status)
+        node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, SERIES_DEPTH)
         node.create_subscription(String, "/ibvs/status", self._on_status, SERIES_DEPTH)
         node.create_subscription(JointState, "/joint_states", self._on_joints, SERIES_DEPTH)
         node.create_subscription(PoseStamped, "/sim/target_pose", self._on_target_pose, SERIES_DEPTH)
         node.create_subscription(DiagnosticArray, "/ibvs/step", self._on_step, SERIES_DEPTH)
         node.create_subscription(Image, "/stereo/left/image_raw", self._on_image, qos_profile_sensor_data)
-        node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, SERIES_DEPTH)
         node.create_subscription(PointCloud2, "/features/stereo", self._on_features, SERIES_DEPTH)
         if rectified_images:
             node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
@@ -238,8 +241,10 @@ class Monitor:
         node.create_subscription(PointCloud2, "/target/prediction", lambda m: self._arrived("prediction", m), 10)
 
     def _on_status(self, msg) -> None:
+        """A state change, timed by the stamp of the command just before it (the frame that made it), not by
+        the last joint state received, which in lockstep may be one the driver published after that frame."""
         if not self.status or self.status[-1][1] != msg.data:
-            self.status.append((self.sim_time, msg.data))
+            self.status.append((self.sim_time if self.command_stamp is None else self.command_stamp, msg.data))
             if msg.data == "CONVERGED":
                 self.converged_step = dict(self.last_step)
 
@@ -329,6 +334,7 @@ class Monitor:
         self._arrived("raw", msg)
 
     def _on_command(self, msg) -> None:
+        self.command_stamp = stamp_to_seconds(msg.header.stamp)
         self._arrived("command", msg)
         sent = self.image_wall.pop(stamp_key(msg.header.stamp), None)
         if sent is not None:
