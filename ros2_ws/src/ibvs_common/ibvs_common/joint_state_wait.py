@@ -1,8 +1,9 @@
 """Frames that wait, in order, for the joint state of their stamp (rclpy: a wall-clock timer polls).
 
 A frame's features and the robot's joint state come on two topics, from two publishers. Which one a node
-sees first depends on the transport and on the executor (ready subscriptions run in creation order), so a
-node that took "the latest joint state" would sometimes take the one before the image's. Waiting for a
+sees first depends on the transport and on the executor (the events executor runs them in arrival order,
+the single-threaded one in creation order), so a node that took "the latest joint state" would sometimes
+take the one before the image's. Waiting for a
 joint state stamped at or after the frame's stamp (at most ``wait_s``, wall) makes the answer depend on
 the stamps alone: in lockstep, a run is then reproduced to the last digit.
 """
