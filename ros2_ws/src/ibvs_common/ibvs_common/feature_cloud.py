@@ -16,6 +16,8 @@ velocity the target's own motion gives the feature, camera held still: the ``de/
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Header
@@ -45,11 +47,16 @@ def _records(features: StereoFeatures, dtype: np.dtype) -> np.ndarray:
     return records
 
 
+@functools.lru_cache(maxsize=4)
+def _fields(dtype: np.dtype) -> tuple[PointField, ...]:
+    """The PointFields of a record layout, made once (a PointField costs ~10 us to build in Python)."""
+    return tuple(PointField(name=name, offset=dtype.fields[name][1], datatype=_DATATYPES[dtype.fields[name][0].str],
+                            count=1) for name in dtype.names)
+
+
 def _pack(records: np.ndarray, header: Header, dense: bool) -> PointCloud2:
     dtype = records.dtype
-    fields = [PointField(name=name, offset=dtype.fields[name][1], datatype=_DATATYPES[dtype.fields[name][0].str],
-                         count=1) for name in dtype.names]
-    return PointCloud2(header=header, height=1, width=len(records), fields=fields, is_bigendian=False,
+    return PointCloud2(header=header, height=1, width=len(records), fields=list(_fields(dtype)), is_bigendian=False,
                        point_step=dtype.itemsize, row_step=dtype.itemsize * len(records), data=records.tobytes(),
                        is_dense=dense)
 

@@ -161,9 +161,10 @@ class TargetPredictorNode(Node):
             return
         try:
             camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
-            report = self.tracker.update(t, features, self._camera_pose(q))
+            base_t_camera = self._camera_pose(q)
+            report = self.tracker.update(t, features, base_t_camera)
             horizon = self.lookahead if self.lookahead >= 0.0 else self.latency.value
-            prediction = self.tracker.predict(t + horizon, self._camera_pose(q), camera, baseline, features)
+            prediction = self.tracker.predict(t + horizon, base_t_camera, camera, baseline, features)
         except IbvsInputError as exc:
             self.counters["estimator_errors"] += 1
             self.get_logger().warn(f"no prediction: {exc}", throttle_duration_sec=2.0)
