@@ -6,8 +6,9 @@ PyBullet backend runs in a simulation thread owned by this node; service request
 
 With ``follow_joint_states`` the node is a *camera twin* of a real or emulated robot (hardware in the
 loop): it takes no commands and publishes no joint states; the simulated robot follows ``/joint_states``
-(published by the serial backend) and the node renders the stereo images of that pose, stamped with the
-ROS clock (wall time), at the scenario's frame rate. Run it renamed (``-r __node:=scara_camera_twin``).
+(published by the serial backend) and the node renders the stereo images of that pose at the scenario's frame
+rate (one world step a frame), stamped with that joint state's stamp: the time the robot was where the
+images show it. Run it renamed (``-r __node:=scara_camera_twin``).
 """
 from __future__ import annotations
 
@@ -104,7 +105,7 @@ class ScaraDriverNode(DriverCommands, Node):
                             "backend, render its view, take no commands", read_only=True)
         if self.twin and self.time_mode != "realtime":
             raise IbvsInputError("follow_joint_states needs time_mode realtime (the robot sets the pace)")
-        self._twin_q: np.ndarray | None = None
+        self._twin_state: tuple[np.ndarray, Any] | None = None
         shipped = package_share("scara_driver_sim") / "config" / "scenarios"
         path = shipped / "static_aruco.yaml" if not scenario_file else \
             shipped / f"{scenario_file}.yaml" if "/" not in scenario_file and not scenario_file.endswith(".yaml") \
@@ -168,7 +169,8 @@ class ScaraDriverNode(DriverCommands, Node):
 
     def _on_robot_joints(self, msg: JointState) -> None:
         try:
-            self._twin_q, _ = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+            q, _ = reorder_joint_state(msg.name, msg.position, msg.velocity, self.kinematics.joint_names)
+            self._twin_state = (q, msg.header.stamp)
         except InvalidJointStateError:
             self.get_logger().warn("joint_states without the SCARA's joints", throttle_duration_sec=2.0)
 
@@ -271,8 +273,8 @@ class ScaraDriverNode(DriverCommands, Node):
             while self._running.is_set() and not self._pipeline_connected():
                 self._serve_requests()
                 time.sleep(0.01)
-        dt = self.world.physics_period
         frame_period = 1.0 / self.scenario.camera.fps
+        dt = frame_period if self.twin else self.world.physics_period
         next_frame = self.world.time
         next_joint_state = self.world.time
         pending_frames: deque[float] = deque()
@@ -281,17 +283,16 @@ class ScaraDriverNode(DriverCommands, Node):
             self._serve_requests()
             now = self.world.time
             self._apply_due_answers(pending_frames, now)
+            twin_state = self._twin_state
+            if self.twin:
+                self.world.follow(self.world.joint_state()[0] if twin_state is None else twin_state[0], dt)
             if now >= next_frame - FRAME_EPSILON:
-                self._publish_frame(now)
+                self._publish_frame(now, None if twin_state is None else twin_state[1])
                 if self.time_mode == "lockstep":
                     pending_frames.append(now)
                 next_frame += frame_period
             self._apply_due_answers(pending_frames, now)
-            if self.twin and self._twin_q is not None:
-                self.world.follow(self._twin_q)
-            elif self.twin:
-                self.world.step(np.zeros(len(self.kinematics.joint_names)))
-            else:
+            if not self.twin:
                 q, _ = self.world.joint_state()
                 self.world.step(self.gate.output(q, self._watchdog_now(), dt))
                 self._clock_pub.publish(ClockMsg(clock=seconds_to_stamp(self.world.time)))
@@ -361,8 +362,10 @@ class ScaraDriverNode(DriverCommands, Node):
             self.gate.submit(answer, self._watchdog_now())
             self.command_age.add(self.world.time - frame_time)
 
-    def _publish_frame(self, now: float) -> None:
-        stamp = self.get_clock().now().to_msg() if self.twin else seconds_to_stamp(now)
+    def _publish_frame(self, now: float, twin_stamp=None) -> None:
+        """One frame: images, camera_info and the ground-truth poses, stamped with the sim time, or for the twin
+        with the stamp of the joint state it shows (the clock's now before the first one)."""
+        stamp = seconds_to_stamp(now) if not self.twin else twin_stamp or self.get_clock().now().to_msg()
         self._frames += 1
         if not self.twin:
             self._clock_pub.publish(ClockMsg(clock=stamp))

@@ -299,10 +299,12 @@ class SimWorld:
         self._call("stepSimulation")
         self.time += self.physics_period
 
-    def follow(self, q: np.ndarray) -> None:
-        """Put the robot at joints ``q`` (a real robot's, for the camera twin) and advance one physics period."""
+    def follow(self, q: np.ndarray, period: float) -> None:
+        """Put the robot at joints ``q`` (a real robot's, for the camera twin), the part where its path has it
+        now, and advance ``period`` s: the twin has no dynamics of its own, so it steps once a frame."""
         self._put_joints(q)
         self.step(np.zeros(len(self.joint_indices)))
+        self.time += period - self.physics_period
 
     def _put_joints(self, q) -> None:
         """Set the robot's joints to ``q`` (kinematics' order), at rest."""

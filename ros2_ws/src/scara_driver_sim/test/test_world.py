@@ -162,6 +162,21 @@ def test_joints_follow_velocity_commands():
         world.close()
 
 
+def test_the_twin_puts_the_robot_at_the_joints_and_the_part_on_its_path_once_a_frame():
+    sliding = dataclasses.replace(ROUND, path=PathSpec(type="conveyor", speed=0.03, direction=0.0, length=0.5))
+    world = SimWorld(sliding, renderer="tiny")
+    try:
+        q = np.array([0.3, 1.2, 0.01, -0.4])
+        x0 = world.part_pose()[0, 3]
+        for _ in range(30):
+            world.follow(q, 1.0 / 30.0)
+        np.testing.assert_allclose(world.joint_state()[0], q, atol=1e-9)
+        assert world.time == pytest.approx(1.0)
+        assert world.part_pose()[0, 3] - x0 == pytest.approx(0.03 * 29.0 / 30.0, abs=1e-6), "placed at the frame's time"
+    finally:
+        world.close()
+
+
 def test_suction_grasps_the_part_only_within_reach_and_lifts_it():
     x, y, _ = ROUND.part_start
     top = part_features("round_part").points[0, 2]
