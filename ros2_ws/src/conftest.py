@@ -6,7 +6,7 @@ pure tier alone.
 """
 import pytest
 
-from ibvs_testing import configure_test_environment, ros_probe_node
+from ibvs_testing import configure_test_environment, fastdds_files, remove_orphaned_fastdds_files, ros_probe_node
 
 
 def pytest_collection_modifyitems(items):
@@ -18,8 +18,14 @@ def pytest_collection_modifyitems(items):
 
 @pytest.fixture(scope="session")
 def ros_env(tmp_path_factory):
-    """The product's ROS environment for this test run (fresh domain id, logs in a temp dir)."""
-    return configure_test_environment(tmp_path_factory.mktemp("ros_log"))
+    """The product's ROS environment for this test run (fresh domain id, logs in a temp dir). At the end of
+    the run, the Fast DDS shared-memory files that appeared during it and that no live process maps (left by
+    a node that did not exit cleanly) are removed, and named."""
+    before = fastdds_files()
+    yield configure_test_environment(tmp_path_factory.mktemp("ros_log"))
+    removed = remove_orphaned_fastdds_files(before)
+    if removed:
+        print(f"\nros_env: removed {len(removed)} orphaned Fast DDS files: {', '.join(p.name for p in removed)}")
 
 
 @pytest.fixture
