@@ -1,9 +1,10 @@
 """Benchmark of the target-motion estimators on synthetic table-plane paths (no ROS).
 
 Prediction error 0.1 s ahead (30 Hz measurements, 0.5 mm noise, 12 s, with and without 20 % dropped
-frames); on the shipped random walk (random_walk.yaml's part, ten seeds, 20 s each) the error 0.1-0.3 s ahead
-and the share of predictions within 2 mm (a blind grasp's horizon and tolerance); and the time of one
-update + predict. Prints the figures and writes JSON (default results/estimators.json).
+frames), on straight and curved paths and on the shipped line, which reverses at once every 3 s; on the
+shipped random walk (random_walk.yaml's part, ten seeds, 20 s each) the error 0.1-0.3 s ahead and the
+share of predictions within 2 mm (a blind grasp's horizon and tolerance); and the time of one update +
+predict. Prints the figures and writes JSON (default results/estimators.json).
 """
 from __future__ import annotations
 
@@ -19,16 +20,19 @@ from ibvs_core.files import write_atomically
 from scara_driver_sim.scenario import PartTrajectory, load_scenario
 from target_predictor.estimators import ESTIMATORS, make_estimator
 
-RANDOM_WALK = Path(__file__).resolve().parents[1] / "ros2_ws/src/scara_driver_sim/config/scenarios/random_walk.yaml"
+SCENARIOS = Path(__file__).resolve().parents[1] / "ros2_ws/src/scara_driver_sim/config/scenarios"
+RANDOM_WALK = SCENARIOS / "random_walk.yaml"
 BLIND_HORIZONS = (0.1, 0.2, 0.3)
 GRIP_TOLERANCE = 0.002
 
 PERIOD, LOOK_AHEAD = 1.0 / 30.0, 0.1
+REVERSING_LINE = PartTrajectory(load_scenario(SCENARIOS / "linear.yaml"))
 PATHS = {
     "linear": lambda t: np.array([0.25 + 0.03 * t, 0.2 + 0.01 * t]),
     "circular r=4cm": lambda t: np.array([0.27 + 0.04 * np.cos(0.75 * t), 0.22 + 0.04 * np.sin(0.75 * t)]),
     "circular r=2cm": lambda t: np.array([0.27 + 0.02 * np.cos(2.0 * t), 0.22 + 0.02 * np.sin(2.0 * t)]),
     "figure-eight": lambda t: np.array([0.27 + 0.04 * np.sin(0.6 * t), 0.22 + 0.02 * np.sin(1.2 * t)]),
+    "line, reversing": lambda t: np.array(REVERSING_LINE.pose(t)[:2]),
 }
 
 

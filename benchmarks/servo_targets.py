@@ -95,47 +95,50 @@ def seeded_scenario(name: str, seed: int, folder: Path) -> Path:
 
 
 def plan(args: argparse.Namespace) -> list[Trial]:
-    """The trials of the groups asked for."""
-    trials: list[Trial] = []
+    """The trials of the groups asked for, each with the settings of ``--predictor-param`` and the like."""
+    trials = []
+    tuned, settings = tuned_settings(args)
+    shown = f" ({settings})" if settings else ""
     seeds, pick_seeds = range(args.seeds), range(args.pick_seeds)
     if "static" in args.group:
         for seed in seeds:
-            trials.append(Trial("static", "lockstep 640x480", "static_aruco", seed, ["--task", "track", "--duration", "4"]))
-            trials.append(Trial("static", "realtime 320x240", "static_aruco", seed,
-                                ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime"], True))
+            trials.append(Trial("static", f"lockstep 640x480{shown}", "static_aruco", seed,
+                                ["--task", "track", "--duration", "4", *tuned]))
+            trials.append(Trial("static", f"realtime 320x240{shown}", "static_aruco", seed,
+                                ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime", *tuned],
+                                True))
     if "tracking" in args.group:
         for name in args.tracking_scenario or TRACKING_SCENARIOS:
             for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
                 for seed in seeds:
-                    base = ["--task", "track", "--duration", "10", "--estimator", estimator]
-                    trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480", name, seed, base))
+                    base = ["--task", "track", "--duration", "10", "--estimator", estimator, *tuned]
+                    trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480{shown}", name, seed, base))
                     if estimator == REALTIME_ESTIMATOR:
-                        trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240", name, seed,
+                        trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240{shown}", name, seed,
                                             base + ["--small", "--time-mode", "realtime"], True))
         for seed in seeds:
-            trials.append(Trial("tracking", "circular ca realtime 320x240, no latency compensation", "circular", seed,
-                                ["--task", "track", "--duration", "10", "--estimator", "ca", "--small", "--time-mode",
-                                 "realtime", "--no-latency-compensation"], True))
+            trials.append(Trial("tracking", f"circular ca realtime 320x240, no latency compensation{shown}", "circular",
+                                seed, ["--task", "track", "--duration", "10", "--estimator", "ca", "--small",
+                                       "--time-mode", "realtime", "--no-latency-compensation", *tuned], True))
     if "verged" in args.group:
         for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
             for seed in seeds:
-                trials.append(Trial("verged", f"figure-eight 4 cm/s, 5 deg verged, {estimator}, lockstep 640x480",
+                trials.append(Trial("verged", f"figure-eight 4 cm/s, 5 deg verged, {estimator}, lockstep 640x480{shown}",
                                     "figure_eight_fast_verged", seed,
                                     ["--task", "track", "--duration", "10", "--estimator", estimator,
-                                     "--row-tolerance", str(VERGED_ROW_TOLERANCE_PX)]))
+                                     "--row-tolerance", str(VERGED_ROW_TOLERANCE_PX), *tuned]))
     if "pick" in args.group:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else args.pick_estimator
-                tuned, settings = pick_settings(args)
                 trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''})",
                                     name, seed, ["--small", "--estimator", estimator, "--timeout", "40", *tuned]))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
     return trials
 
 
-def pick_settings(args: argparse.Namespace) -> tuple[list[str], str]:
-    """The pick trials' extra runner arguments (predictor and controller parameters, joint limits) and how
+def tuned_settings(args: argparse.Namespace) -> tuple[list[str], str]:
+    """The trials' extra runner arguments (predictor and controller parameters, joint limits) and how
     their label shows them."""
     limits = {name: ",".join(f"{v:g}" for v in values) for name, values in
               (("joint-velocity-limits", args.joint_velocity_limits),
@@ -255,13 +258,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--pick-estimator", choices=ESTIMATORS, default="ekf",
                         help="the moving parts' estimator (the issue's pick runs with the EKF)")
     parser.add_argument("--predictor-param", action="append", metavar="NAME:=VALUE",
-                        help="a target_predictor parameter for the pick trials (repeatable)")
+                        help="a target_predictor parameter for every trial (repeatable)")
     parser.add_argument("--controller-param", action="append", metavar="NAME:=VALUE",
-                        help="an ibvs_controller parameter for the pick trials (repeatable)")
+                        help="an ibvs_controller parameter for every trial (repeatable)")
     parser.add_argument("--joint-velocity-limits", type=four_floats, metavar="S,E,Q,W", default=None,
-                        help="the robot's joint speed limits for the pick trials (rad/s; quill m/s)")
+                        help="the robot's joint speed limits of every trial (rad/s; quill m/s)")
     parser.add_argument("--joint-acceleration-limits", type=four_floats, metavar="S,E,Q,W", default=None,
-                        help="the robot's joint acceleration limits for the pick trials (rad/s^2; quill m/s^2)")
+                        help="the robot's joint acceleration limits of every trial (rad/s^2; quill m/s^2)")
     parser.add_argument("--tracking-scenario", action="append", choices=TRACKING_SCENARIOS,
                         help="repeatable; default: all of them")
     parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,

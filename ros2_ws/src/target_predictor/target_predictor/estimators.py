@@ -40,7 +40,7 @@ class EstimatorSettings:
     forgetting: float = 0.8
     max_rejections: int = 3
     jerk_std: float = 0.002
-    manoeuvre_jerk_std: float = 0.03
+    manoeuvre_jerk_std: float = 0.3
     mode_switch_probability: float = 0.02
     velocity_std: float = 0.008
     velocity_correlation_time: float = 0.06

@@ -82,14 +82,15 @@ def velocity_rms(name, path, speed_of, noise=0.00015, seconds=20.0, seed=0):
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
-def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_as_smooth_on_a_slow_circle():
+def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_nearly_as_smooth_on_a_slow_circle():
     omega = 0.04 / (0.04 * 0.9704)  # figure_eight_fast_verged.yaml: mean 4 cm/s, up to 8.5 cm/s^2
     brisk = lambda t: figure_eight(t, omega=omega)
     brisk_velocity = lambda t: np.array([0.04 * omega * np.cos(omega * t), 0.04 * omega * np.cos(2 * omega * t)])
     slow = lambda t: circular(t, radius=0.03, speed=0.02)
     slow_velocity = lambda t: 0.02 * np.array([-np.sin(0.02 * t / 0.03), np.cos(0.02 * t / 0.03)])
     assert velocity_rms("imm", brisk, brisk_velocity) < 0.5 * velocity_rms("ca", brisk, brisk_velocity)
-    assert velocity_rms("imm", slow, slow_velocity) < 1.1 * velocity_rms("ca", slow, slow_velocity)
+    # the manoeuvre model that follows a reversal (test below) costs some smoothness: 0.97 against 0.84 mm/s
+    assert velocity_rms("imm", slow, slow_velocity) < 1.25 * velocity_rms("ca", slow, slow_velocity)
     estimator = make_estimator("imm")
     for k in range(90):
         estimator.update(k * PERIOD, slow(k * PERIOD))
@@ -98,6 +99,31 @@ def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_as_smooth_on_a_
         estimator.update(k * PERIOD, slow(k * PERIOD) + np.array([0.0005 * (k - 89) ** 2, 0.0]))
     assert steady.sum() == pytest.approx(1.0) and steady[0] > 0.5
     assert estimator.mode_probabilities[1] > steady[1], "a sudden acceleration shifts weight to the manoeuvre model"
+
+
+def reversal_rms(name, settings=None, horizon=0.05, noise=0.00015, seeds=5):
+    """Mean over seeds of the RMS error of the position predicted ``horizon`` ahead from 0.5 s before to 0.6 s
+    after a line's instant reversal at 2 cm/s (the shipped ``linear`` scenario's manoeuvre)."""
+    def reversing(t):
+        return np.array([0.25 + 0.02 * (t if t < 2.0 else 4.0 - t), 0.2])
+    values = []
+    for seed in range(seeds):
+        rng = np.random.default_rng(seed)
+        estimator = make_estimator(name, settings)
+        errors = []
+        for k in range(int(2.6 / PERIOD)):
+            t = k * PERIOD
+            estimator.update(t, reversing(t) + rng.normal(0.0, noise, 2))
+            if t > 1.5:
+                errors.append(np.linalg.norm(estimator.predict(t + horizon)[0] - reversing(t + horizon)))
+        values.append(np.sqrt(np.mean(np.square(errors))))
+    return float(np.mean(values))
+
+
+def test_imm_follows_a_reversal_that_ca_and_a_timid_manoeuvre_model_lag():
+    imm = reversal_rms("imm")
+    assert imm < 0.6 * reversal_rms("ca")
+    assert imm < 0.85 * reversal_rms("imm", EstimatorSettings(manoeuvre_jerk_std=0.03))
 
 
 def test_velocity_estimates_on_a_line():
