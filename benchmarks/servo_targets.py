@@ -10,7 +10,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   320x240);
 - ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS of the
   measured features and from ground truth, and the measurement error (lockstep 640x480; realtime 320x240 with
-  the CA filter, the circle also without the latency compensation, to compare);
+  the CA filter or ``--realtime-estimator``, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
   ArUco and round part (lockstep 320x240, EKF or ``--pick-estimator``): success rate (ground truth: placed within 2 mm and 2 deg,
@@ -22,7 +22,8 @@ Prints a table per group and writes ``OUT/servo_targets.json``.
 
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
         [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--predictor-param NAME:=VALUE ...]
-        [--tracking-scenario NAME ...] [--tracking-estimator NAME ...] [--supersampling K]
+        [--tracking-scenario NAME ...] [--tracking-estimator NAME ...] [--realtime-estimator NAME ...]
+        [--supersampling K]
 """
 from __future__ import annotations
 
@@ -108,18 +109,22 @@ def plan(args: argparse.Namespace) -> list[Trial]:
                                 ["--task", "track", "--duration", "4", "--small", "--time-mode", "realtime", *tuned],
                                 True))
     if "tracking" in args.group:
+        realtime = args.realtime_estimator or [REALTIME_ESTIMATOR]
         for name in args.tracking_scenario or TRACKING_SCENARIOS:
             for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
                 for seed in seeds:
-                    base = ["--task", "track", "--duration", "10", "--estimator", estimator, *tuned]
-                    trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480{shown}", name, seed, base))
-                    if estimator == REALTIME_ESTIMATOR:
-                        trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240{shown}", name, seed,
-                                            base + ["--small", "--time-mode", "realtime"], True))
+                    trials.append(Trial("tracking", f"{name} {estimator} lockstep 640x480{shown}", name, seed,
+                                        ["--task", "track", "--duration", "10", "--estimator", estimator, *tuned]))
+            for estimator in realtime:
+                for seed in seeds:
+                    trials.append(Trial("tracking", f"{name} {estimator} realtime 320x240{shown}", name, seed,
+                                        ["--task", "track", "--duration", "10", "--estimator", estimator, "--small",
+                                         "--time-mode", "realtime", *tuned], True))
         for seed in seeds:
-            trials.append(Trial("tracking", f"circular ca realtime 320x240, no latency compensation{shown}", "circular",
-                                seed, ["--task", "track", "--duration", "10", "--estimator", "ca", "--small",
-                                       "--time-mode", "realtime", "--no-latency-compensation", *tuned], True))
+            trials.append(Trial("tracking", f"circular {realtime[0]} realtime 320x240, no latency compensation{shown}",
+                                "circular", seed, ["--task", "track", "--duration", "10", "--estimator", realtime[0],
+                                                   "--small", "--time-mode", "realtime", "--no-latency-compensation",
+                                                   *tuned], True))
     if "verged" in args.group:
         for estimator in args.tracking_estimator or TRACKING_ESTIMATORS:
             for seed in seeds:
@@ -269,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="repeatable; default: all of them")
     parser.add_argument("--tracking-estimator", action="append", choices=ESTIMATORS,
                         help="estimators of the tracking and verged groups (repeatable; default: ekf, ca, imm)")
+    parser.add_argument("--realtime-estimator", action="append", choices=ESTIMATORS,
+                        help=f"estimators of the realtime tracking trials (repeatable; default: {REALTIME_ESTIMATOR})")
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")
