@@ -1,15 +1,15 @@
 """How low any estimator can take the tracking error on the shipped line, whose part reverses at once.
 
 A model of the loop, no ROS: the camera moves over the table at the commanded velocity; frames come at
-``--frame-rate`` and each measures the part's position (white noise); the command computed from a frame acts ``--horizon``
-later and is the estimated part velocity plus the gain times the predicted error at that time (the
-controller's law with feedforward and latency compensation, reduced to the table plane), its change bounded by
-``--acceleration-limit``. The error is the part-to-camera offset at each frame, in pixels of the 640x480
-camera at the set-point depth. Besides the estimators it runs two oracles that know the part's true path:
-one takes the true velocity at the frame (not causal: at the first frame after a reversal no measurement
-has seen the new velocity yet), one the true velocity a frame late (what two measurements after the
-reversal give: the best a causal estimator can do without knowing the path). Prints tracking RMS per
-estimator (median over seeds) and writes JSON.
+``--frame-rate`` and each measures the part's position (white noise); the command computed from a frame acts
+``--horizon`` later and is the estimated part velocity plus the gain times the predicted error at that time
+(the controller's law with feedforward and latency compensation, reduced to the table plane), its change
+bounded by ``--acceleration-limit``. The error is the part-to-camera offset at each frame, in pixels of a
+camera of ``--focal-px`` (the simulator's 640x480 one by default) at the set-point depth. Besides the
+estimators it runs two oracles that know the part's true path: one takes the true velocity at the frame (not
+causal: at the first frame after a reversal no measurement has seen the new velocity yet), one the true
+velocity a frame late (what two measurements after the reversal give: the best a causal estimator can do
+without knowing the path). Prints tracking RMS per estimator (median over seeds) and writes JSON.
 
     python benchmarks/reversal_floor.py [--seeds 3] [--json results/reversal_floor.json]
 """
@@ -55,7 +55,7 @@ class Oracle:
 def tracking_rms_px(estimator, path: PartTrajectory, args: argparse.Namespace, seed: int) -> float:
     """RMS (px) of the part-to-camera offset at the frames after the first second."""
     rng = np.random.default_rng(seed)
-    pixels_per_metre = CameraSpec().fx / SETPOINT_DEPTH
+    pixels_per_metre = args.focal_px / SETPOINT_DEPTH
     period, dt = 1.0 / args.frame_rate, 1.0 / (args.frame_rate * SUBSTEPS)
     camera, velocity = np.array(path.pose(0.0)[:2]), np.zeros(2)
     pending: list[tuple[float, np.ndarray]] = []
@@ -94,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="s from the image to the command's action (lockstep 640x480: ~10 ms + the driver's)")
     parser.add_argument("--noise", type=float, default=0.0002,
                         help="m per axis (0.46 px per coordinate at the set-point depth)")
+    parser.add_argument("--focal-px", type=float, default=CameraSpec().fx,
+                        help="the camera's focal length in pixels (default: the simulator's 640x480 camera)")
     parser.add_argument("--acceleration-limit", type=float, default=0.0, help="m/s^2 of the camera (0: none)")
     parser.add_argument("--json", type=Path, default=Path("results/reversal_floor.json"))
     args = parser.parse_args(argv)

@@ -10,7 +10,7 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   320x240);
 - ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS of the
   measured features and from ground truth, and the measurement error (lockstep 640x480; realtime 320x240 with
-  the CA filter or ``--realtime-estimator``, the circle also without the latency compensation, to compare);
+  the IMM or ``--realtime-estimator``, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
   ArUco and round part (lockstep 320x240, EKF or ``--pick-estimator``): success rate (ground truth: placed within 2 mm and 2 deg,
@@ -64,7 +64,7 @@ TRACKING_SCENARIOS = ("circular", "figure_eight", "linear")
 TRACKING_ESTIMATORS = ("ekf", "ca", "imm")
 CONVEYOR_PHASE_FRACTION = 0.3
 VERGED_ROW_TOLERANCE_PX = 3.0
-REALTIME_ESTIMATOR = "ca"
+REALTIME_ESTIMATOR = "imm"
 PLACEMENT_TOLERANCE_MM = 2.0  # the runner's --tolerance-mm: a pick succeeds when the part ends this close to the fixture
 
 

@@ -2,8 +2,9 @@ target_predictor:
   ros__parameters:
     estimator: ekf               # none | kf | ekf | rls | ca | imm | ou (changeable at run time; the tracks restart)
     jerk_std: 0.002              # m/s^3, the ca model's white-noise jerk (the imm's smooth model)
-    manoeuvre_jerk_std: 0.3      # m/s^3, the imm's manoeuvre model (0.03 lagged the line's reversals)
-    mode_switch_probability: 0.02  # imm: chance of a switch between its two models per update
+    manoeuvre_jerk_std: 0.03     # m/s^3, the imm's manoeuvre model (curves, speed changes)
+    jump_acceleration_std: 1.0   # m/s^2, the imm's velocity-jump model (reversals, stops)
+    mode_switch_probability: 0.08  # imm: chance of leaving a model per update, split between the other two
     velocity_std: 0.008          # m/s, the ou model's velocity spread per axis (the shipped random walk's)
     velocity_correlation_time: 0.06  # s, the ou model's velocity memory (the random walk's autocorrelation)
     lookahead_s: -1.0            # the part predicted this long after the image (s); < 0: the measured latency

@@ -40,8 +40,9 @@ class EstimatorSettings:
     forgetting: float = 0.8
     max_rejections: int = 3
     jerk_std: float = 0.002
-    manoeuvre_jerk_std: float = 0.3
-    mode_switch_probability: float = 0.02
+    manoeuvre_jerk_std: float = 0.03
+    jump_acceleration_std: float = 1.0
+    mode_switch_probability: float = 0.08
     velocity_std: float = 0.008
     velocity_correlation_time: float = 0.06
 
@@ -268,33 +269,52 @@ class _ClosedFormLikelihoodKalman(KalmanFilter):
         return self._log_likelihood
 
 
+@lru_cache(maxsize=256)
+def velocity_jump_transition(dt: float, variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """``F`` and ``Q`` of a constant-velocity model (white-noise acceleration of ``variance``) over ``dt`` in the
+    constant-acceleration state ``(x, y, vx, vy, ax, ay)``: the acceleration is dropped (not carried on), so the
+    model's prediction is that of a CV filter. Cached (read-only arrays)."""
+    f_cv, q_cv = integrator_chain(2, dt, variance)
+    f, q = np.zeros((6, 6)), np.zeros((6, 6))
+    f[:4, :4], q[:4, :4] = f_cv, q_cv
+    f.flags.writeable = q.flags.writeable = False
+    return f, q
+
+
 class InteractingMultipleModel(ConstantAccelerationKalman):
-    """IMM of two constant-acceleration Kalman filters (filterpy's ``IMMEstimator``): a smooth model (white
-    jerk ``jerk_std``) and a manoeuvre model (``manoeuvre_jerk_std``), switching with probability
-    ``mode_switch_probability`` per update. On a steady arc the smooth model dominates and filters the noise
-    as the CA filter does; on a tight curve or a speed change the manoeuvre model takes over, where the CA
-    filter lags (and its gate rejects the measurements it lags behind). The estimate is the mixture's;
-    the gate uses the mixture's predicted state and covariance."""
+    """IMM (filterpy's ``IMMEstimator``) of three Kalman filters on the constant-acceleration state: a smooth CA
+    model (white jerk ``jerk_std``), a manoeuvre CA model (``manoeuvre_jerk_std``) and a velocity-jump model, a
+    constant-velocity filter of white acceleration ``jump_acceleration_std`` that drops the acceleration. The
+    chance of leaving a model per update is ``mode_switch_probability``, split evenly between the other two.
+    On a steady arc the smooth model dominates and filters the noise as the CA filter does; on a tight curve
+    or a speed change the manoeuvre model takes over, where the CA filter lags (and its gate rejects the
+    measurements it lags behind); at a reversal or a sudden stop the jump model takes the new velocity within
+    two or three frames, which a CA model reaches only through a large acceleration that it then overshoots.
+    The estimate is the mixture's; the gate uses the mixture's predicted state and covariance."""
 
     filter_class = _ClosedFormLikelihoodKalman
+    MODELS = 3
 
     def _start(self, t: float, z: np.ndarray) -> None:
         filters = []
-        for _ in range(2):
+        for _ in range(self.MODELS):
             super()._start(t, z)
             filters.append(self._filter)
-        switch = self.settings.mode_switch_probability
-        self._filter = IMMEstimator(filters, np.array([0.5, 0.5]),
-                                    np.array([[1.0 - switch, switch], [switch, 1.0 - switch]]))
+        stay = 1.0 - self.settings.mode_switch_probability
+        switches = np.full((self.MODELS, self.MODELS), self.settings.mode_switch_probability / (self.MODELS - 1))
+        np.fill_diagonal(switches, stay)
+        self._filter = IMMEstimator(filters, np.full(self.MODELS, 1.0 / self.MODELS), switches)
 
     def _predict_filter(self, dt: float) -> None:
-        for model, jerk_std in zip(self._filter.filters, (self.settings.jerk_std, self.settings.manoeuvre_jerk_std)):
-            model.F, model.Q = self._transition(dt, jerk_std ** 2)
+        smooth, manoeuvre, jump = self._filter.filters
+        smooth.F, smooth.Q = self._transition(dt, self.settings.jerk_std ** 2)
+        manoeuvre.F, manoeuvre.Q = self._transition(dt, self.settings.manoeuvre_jerk_std ** 2)
+        jump.F, jump.Q = velocity_jump_transition(round(dt, 9), self.settings.jump_acceleration_std ** 2)
         self._filter.predict()
 
     @property
     def mode_probabilities(self) -> np.ndarray:
-        """Probabilities of the smooth and the manoeuvre model after the last update."""
+        """Probabilities of the smooth, the manoeuvre and the velocity-jump model after the last update."""
         if not self.initialized:
             raise IbvsInputError("no measurement yet")
         return self._filter.mu.copy()

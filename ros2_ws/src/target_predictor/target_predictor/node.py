@@ -44,8 +44,8 @@ from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSett
 from target_predictor.table_tracker import TableTracker
 
 ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
-                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "mode_switch_probability",
-                        "velocity_std", "velocity_correlation_time")
+                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "jump_acceleration_std",
+                        "mode_switch_probability", "velocity_std", "velocity_correlation_time")
 
 
 class TargetPredictorNode(Node):
@@ -73,8 +73,10 @@ class TargetPredictorNode(Node):
                 minimum=1e-6, maximum=100.0)
         declare(self, "manoeuvre_jerk_std", defaults.manoeuvre_jerk_std, "the IMM's manoeuvre model's white-noise "
                 "jerk (m/s^3)", minimum=1e-6, maximum=100.0)
-        declare(self, "mode_switch_probability", defaults.mode_switch_probability, "IMM: probability of a switch "
-                "between its two models per update", minimum=1e-4, maximum=0.5)
+        declare(self, "jump_acceleration_std", defaults.jump_acceleration_std, "the IMM's velocity-jump model's "
+                "white-noise acceleration (m/s^2)", minimum=1e-6, maximum=100.0)
+        declare(self, "mode_switch_probability", defaults.mode_switch_probability, "IMM: probability of leaving a "
+                "model per update (split between the other two)", minimum=1e-4, maximum=0.6)
         declare(self, "velocity_std", defaults.velocity_std, "OU model: the part's velocity spread per axis (m/s)",
                 minimum=1e-6, maximum=10.0)
         declare(self, "velocity_correlation_time", defaults.velocity_correlation_time, "OU model: time in which the "

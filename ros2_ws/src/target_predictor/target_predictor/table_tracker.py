@@ -83,9 +83,9 @@ class TableTracker:
 
     @property
     def manoeuvre_probability(self) -> float | None:
-        """The IMM's probability of its manoeuvre model, mean over the started tracks (None for the other
-        estimators, or before a measurement)."""
-        values = [track.mode_probabilities[1] for track in self._tracks
+        """The IMM's probability of its manoeuvre and velocity-jump models (all but the smooth one), mean over
+        the started tracks (None for the other estimators, or before a measurement)."""
+        values = [1.0 - track.mode_probabilities[0] for track in self._tracks
                   if isinstance(track, InteractingMultipleModel) and track.initialized]
         return float(np.mean(values)) if values else None
 

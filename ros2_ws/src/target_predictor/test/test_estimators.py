@@ -89,8 +89,8 @@ def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_nearly_as_smoot
     slow = lambda t: circular(t, radius=0.03, speed=0.02)
     slow_velocity = lambda t: 0.02 * np.array([-np.sin(0.02 * t / 0.03), np.cos(0.02 * t / 0.03)])
     assert velocity_rms("imm", brisk, brisk_velocity) < 0.5 * velocity_rms("ca", brisk, brisk_velocity)
-    # the manoeuvre model that follows a reversal (test below) costs some smoothness: 0.97 against 0.84 mm/s
-    assert velocity_rms("imm", slow, slow_velocity) < 1.25 * velocity_rms("ca", slow, slow_velocity)
+    # the models that follow a reversal (test below) cost some smoothness: 1.05 against 0.84 mm/s
+    assert velocity_rms("imm", slow, slow_velocity) < 1.3 * velocity_rms("ca", slow, slow_velocity)
     estimator = make_estimator("imm")
     for k in range(90):
         estimator.update(k * PERIOD, slow(k * PERIOD))
@@ -98,7 +98,7 @@ def test_imm_follows_a_brisk_figure_eight_that_ca_lags_and_stays_nearly_as_smoot
     for k in range(90, 100):
         estimator.update(k * PERIOD, slow(k * PERIOD) + np.array([0.0005 * (k - 89) ** 2, 0.0]))
     assert steady.sum() == pytest.approx(1.0) and steady[0] > 0.5
-    assert estimator.mode_probabilities[1] > steady[1], "a sudden acceleration shifts weight to the manoeuvre model"
+    assert estimator.mode_probabilities[0] < steady[0], "a sudden acceleration shifts weight off the smooth model"
 
 
 def reversal_rms(name, settings=None, horizon=0.05, noise=0.00015, seeds=5):
@@ -120,10 +120,10 @@ def reversal_rms(name, settings=None, horizon=0.05, noise=0.00015, seeds=5):
     return float(np.mean(values))
 
 
-def test_imm_follows_a_reversal_that_ca_and_a_timid_manoeuvre_model_lag():
+def test_imm_follows_a_reversal_that_ca_and_the_imm_without_its_jump_model_lag():
     imm = reversal_rms("imm")
     assert imm < 0.6 * reversal_rms("ca")
-    assert imm < 0.85 * reversal_rms("imm", EstimatorSettings(manoeuvre_jerk_std=0.03))
+    assert imm < 0.85 * reversal_rms("imm", EstimatorSettings(jump_acceleration_std=1e-4))
 
 
 def test_velocity_estimates_on_a_line():
