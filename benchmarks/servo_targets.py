@@ -97,7 +97,7 @@ def seeded_scenario(name: str, seed: int, folder: Path) -> Path:
 
 def plan(args: argparse.Namespace) -> list[Trial]:
     """The trials of the groups asked for, each with the settings of ``--predictor-param`` and the like."""
-    trials = []
+    trials: list[Trial] = []
     tuned, settings = tuned_settings(args)
     shown = f" ({settings})" if settings else ""
     seeds, pick_seeds = range(args.seeds), range(args.pick_seeds)

@@ -288,8 +288,8 @@ class InteractingMultipleModel(ConstantAccelerationKalman):
     chance of leaving a model per update is ``mode_switch_probability``, split evenly between the other two.
     On a steady arc the smooth model dominates and filters the noise as the CA filter does; on a tight curve
     or a speed change the manoeuvre model takes over, where the CA filter lags (and its gate rejects the
-    measurements it lags behind); at a reversal or a sudden stop the jump model takes the new velocity within
-    two or three frames, which a CA model reaches only through a large acceleration that it then overshoots.
+    measurements it lags behind); at a reversal or a sudden stop the jump model has the new velocity two frames
+    after it, where the CA filter and the EKF reject three frames as outliers, then restart from rest.
     The estimate is the mixture's; the gate uses the mixture's predicted state and covariance."""
 
     filter_class = _ClosedFormLikelihoodKalman
