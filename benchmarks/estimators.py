@@ -17,16 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from ibvs_core.files import write_atomically
+from ibvs_experiments.table1 import scenario_path
 from scara_driver_sim.scenario import PartTrajectory, load_scenario
 from target_predictor.estimators import ESTIMATORS, make_estimator
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "ros2_ws/src/scara_driver_sim/config/scenarios"
-RANDOM_WALK = SCENARIOS / "random_walk.yaml"
+RANDOM_WALK = scenario_path("random_walk")
 BLIND_HORIZONS = (0.1, 0.2, 0.3)
 GRIP_TOLERANCE = 0.002
 
 PERIOD, LOOK_AHEAD = 1.0 / 30.0, 0.1
-REVERSING_LINE = PartTrajectory(load_scenario(SCENARIOS / "linear.yaml"))
+REVERSING_LINE = PartTrajectory(load_scenario(scenario_path("linear")))
 PATHS = {
     "linear": lambda t: np.array([0.25 + 0.03 * t, 0.2 + 0.01 * t]),
     "circular r=4cm": lambda t: np.array([0.27 + 0.04 * np.cos(0.75 * t), 0.22 + 0.04 * np.sin(0.75 * t)]),

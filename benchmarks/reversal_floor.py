@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ibvs_core.files import write_atomically
+from ibvs_experiments.table1 import scenario_path
 from scara_driver_sim.scenario import CameraSpec, PartTrajectory, load_scenario
 from target_predictor.estimators import ESTIMATORS, make_estimator
 
-LINE = Path(__file__).resolve().parents[1] / "ros2_ws/src/scara_driver_sim/config/scenarios/linear.yaml"
 SUBSTEPS = 32
 SETPOINT_DEPTH = 0.273  # m, the shipped set-points' marker depth
 
@@ -37,8 +37,8 @@ class Oracle:
         self.path, self.lag, self.frames = path, lag, []
 
     def velocity(self, t: float) -> np.ndarray:
-        step = 1e-5
-        return (self.position(t + step) - self.position(max(t - step, 0.0))) / (t + step - max(t - step, 0.0))
+        before, after = max(t - 1e-5, 0.0), t + 1e-5
+        return (self.position(after) - self.position(before)) / (after - before)
 
     def position(self, t: float) -> np.ndarray:
         return np.array(self.path.pose(t)[:2])
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--acceleration-limit", type=float, default=0.0, help="m/s^2 of the camera (0: none)")
     parser.add_argument("--json", type=Path, default=Path("results/reversal_floor.json"))
     args = parser.parse_args(argv)
-    path = PartTrajectory(load_scenario(LINE))
+    path = PartTrajectory(load_scenario(scenario_path("linear")))
     candidates = {"oracle, velocity at the frame": lambda: Oracle(path, 0),
                   "oracle, velocity a frame late": lambda: Oracle(path, 1),
                   **{name: (lambda name=name: make_estimator(name)) for name in ESTIMATORS}}
