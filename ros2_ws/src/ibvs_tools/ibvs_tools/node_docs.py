@@ -79,7 +79,7 @@ def node_section(entry: NodeEntry) -> str:
     import rclpy
 
     module_name, class_name = entry.factory.split(":")
-    rclpy.init(args=["--ros-args", "-p", "renderer:=tiny"] if "ScaraDriverNode" in class_name else None)
+    rclpy.init()
     try:
         node = getattr(importlib.import_module(module_name), class_name)()
         try:
