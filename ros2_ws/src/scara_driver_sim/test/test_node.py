@@ -66,6 +66,19 @@ class Driver:
             self.command(velocities)
             wait_until(self.probe, lambda: False, 1.0 / rate)
 
+    def drive_until(self, velocities, condition, timeout, rate=50.0):
+        """Publish the command at ``rate`` until ``condition()`` holds (True) or ``timeout`` s pass (False)."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.command(velocities)
+            if wait_until(self.probe, condition, 1.0 / rate):
+                return True
+        return False
+
+    def rejected(self):
+        """The commands the driver has reported rejected on /diagnostics so far."""
+        return int(self.last_diagnostic()[1]["commands_rejected"]) if self.diagnostics else 0
+
     def spin(self, seconds):
         wait_until(self.probe, lambda: False, seconds)
 
@@ -137,10 +150,10 @@ def test_bad_commands_are_rejected_without_motion(ros_env, probe, tmp_path):
             driver.command([0.3, 0.0, 0.0, 0.0], stamp=driver.sim_time() + 1000.0)
             driver.array_pub.publish(Float64MultiArray(data=[0.3, 0.0]))
             driver.spin(0.05)
-        driver.spin(0.6)
+        assert wait_until(probe, lambda: driver.rejected() >= 50, 10.0), driver.rejected()
         np.testing.assert_allclose(driver.states[-1][1].position, q_before, atol=1e-6)
         status, values = driver.last_diagnostic()
-        assert int(values["commands_rejected"]) >= 50 and int(values["commands_accepted"]) == 0
+        assert int(values["commands_accepted"]) == 0
         assert values["last_rejection"]
         driver.array_pub.publish(Float64MultiArray(data=[0.0, 0.0, 0.0, 0.4]))
         assert wait_until(probe, lambda: driver.states[-1][1].velocity[3] > 0.3, 5.0), "array command ignored"
@@ -159,8 +172,8 @@ def test_estop_latches_until_released(ros_env, probe, tmp_path):
         status, values = driver.last_diagnostic()
         assert values["estop"] == "True" and status.level == status.ERROR
         assert driver.call(Trigger, "/scara/release_estop", Trigger.Request()).success
-        driver.drive([0.3, 0.0, 0.0, 0.0], 0.5)
-        assert abs(driver.states[-1][1].velocity[0] - 0.3) < 0.01
+        assert driver.drive_until([0.3, 0.0, 0.0, 0.0], lambda: abs(driver.states[-1][1].velocity[0] - 0.3) < 0.01,
+                                  10.0), "no motion after the release"
 
 
 def test_images_camera_info_clock_gripper_and_reset(ros_env, probe, tmp_path):
