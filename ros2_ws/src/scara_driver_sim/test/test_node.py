@@ -61,10 +61,7 @@ class Driver:
 
     def drive(self, velocities, seconds, rate=50.0):
         """Publish the command at ``rate`` for ``seconds`` of wall time."""
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.command(velocities)
-            wait_until(self.probe, lambda: False, 1.0 / rate)
+        self.drive_until(velocities, lambda: False, seconds, rate)
 
     def drive_until(self, velocities, condition, timeout, rate=50.0):
         """Publish the command at ``rate`` until ``condition()`` holds (True) or ``timeout`` s pass (False)."""
