@@ -8,12 +8,14 @@ process, so images are the same as rendered by one process (tests/test_world.py 
 
 The worker is ``python -m scara_driver_sim.render_worker FD`` (a plain child process: no re-import of the
 parent's main module, whatever started it), talking over a socket pair; it ends when the socket closes (the
-world closed, or the parent died). A worker that does not report ready within ``READY_TIMEOUT_S``, or does not
-answer a frame within ``FRAME_TIMEOUT_S``, is killed and the caller gets a ``RuntimeError`` naming it, instead
-of a driver that hangs without a word.
+world closed, or the parent died), and ignores SIGINT: a Ctrl-C (or a launcher's SIGINT to the process
+group) is its parent's to handle, which closes the socket when it stops. A worker that does not report ready
+within ``READY_TIMEOUT_S``, or does not answer a frame within ``FRAME_TIMEOUT_S``, is killed and the caller
+gets a ``RuntimeError`` naming it, instead of a driver that hangs without a word.
 """
 from __future__ import annotations
 
+import signal
 import socket
 import subprocess
 import sys
@@ -107,4 +109,5 @@ class RenderWorker:
 
 
 if __name__ == "__main__":
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     serve(Connection(int(sys.argv[1])))

@@ -245,6 +245,21 @@ def test_the_right_camera_rendered_by_a_second_process_gives_the_same_images_and
     assert worker.poll() == 0, "the worker process ended with the world"
 
 
+def test_the_render_worker_leaves_a_sigint_to_its_parent_and_ends_when_the_world_closes():
+    import signal
+
+    world = SimWorld(ROUND, renderer="tiny", parallel_render=True)
+    worker = world._render_worker._process
+    try:
+        before = world.render()[1]
+        worker.send_signal(signal.SIGINT)
+        np.testing.assert_array_equal(world.render()[1], before)
+        assert worker.poll() is None
+    finally:
+        world.close()
+    assert worker.poll() == 0
+
+
 def test_a_render_worker_that_never_reports_ready_is_stopped_with_an_error(monkeypatch):
     import time
 
