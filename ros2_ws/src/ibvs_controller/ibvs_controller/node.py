@@ -295,9 +295,9 @@ class IbvsControllerNode(Node):
             return step
 
         part = None
+        q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
         if ready and self.q is not None and self.task.observes_part:
             camera, _ = rectified_pair(self.infos["left"], self.infos["right"])
-            q_then = self.joint_history.at(now)  # the camera as it was at the image (realtime: ~100 ms ago)
             base_t_camera = self.kinematics.forward(self.q if q_then is None else q_then) @ \
                 flange_to_rectified_left(self.rig, self.infos["left"])
             observed = features
@@ -307,7 +307,8 @@ class IbvsControllerNode(Node):
             part = observe_part(now, observed, base_t_camera, camera,
                                 None if prediction is None else prediction.velocity_left)
         inputs = TaskInputs(now=now, q=self.q, features_usable=bool(features_usable(features, self.servo).all()),
-                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()))
+                            ready=ready, period=period, part=part, max_gain=delay_gain_cap(self.horizon()),
+                            q_image=q_then)
         step = self.task.step(inputs, servo)
         if not step.servo_active:
             self.integral.reset()

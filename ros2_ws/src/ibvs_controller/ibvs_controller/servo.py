@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibvs_controller.control_law import IbvsControlLaw, JointCommand
+from ibvs_controller.control_law import IbvsControlLaw, JointCommand, damped_pseudo_inverse
 from ibvs_controller.interaction import IBVS_MODES, interaction_matrix, stack_features
 from ibvs_controller.setpoint import SetPoint
 from ibvs_controller.total_jacobian import total_jacobian
@@ -60,13 +60,17 @@ class ServoSettings:
 
 @dataclass(frozen=True)
 class ServoStep:
-    """A computed step: the command and the figures reported with it."""
+    """A computed step: the command and the figures reported with it. ``joint_residual`` is the joint
+    displacement that cancels the image's error, ``-J_T^+ e`` (one Gauss-Newton step of Eq. 34 with
+    ``lambda dt = 1``): the joints of the image plus it are where the set-point is met, to within the
+    linearisation, however far inside the convergence band the servo has stopped."""
 
     command: JointCommand
     error: np.ndarray
     max_point_error_px: float
     mean_point_error_px: float
     gain: float
+    joint_residual: np.ndarray
 
 
 def delay_gain_cap(delay: float) -> float:
@@ -124,4 +128,5 @@ def servo_step(features: StereoFeatures, setpoint: SetPoint, q: np.ndarray, sett
     command = law.joint_velocity(jacobian, acting, q, period, target_feature_velocity=target_feature_velocity,
                                  integral_term=integral_term)
     return ServoStep(command=command, error=error, max_point_error_px=float(point_errors.max()),
-                     mean_point_error_px=float(point_errors.mean()), gain=gain)
+                     mean_point_error_px=float(point_errors.mean()), gain=gain,
+                     joint_residual=-damped_pseudo_inverse(jacobian) @ error)

@@ -4,6 +4,12 @@ States (published as ``STATE`` or ``STATE:phase``): IDLE -> SERVOING -> CONVERGE
 LOST while the target's features are not all usable (zero command, back to SERVOING when they return);
 FAULT on bad input.
 
+"Converged" means every feature within ``converge_px`` for ``converge_hold_s``; the pose the task takes from
+a convergence is not the joints where the servo stopped but where each frame's error says the set-point is
+met (the joints the image was seen from plus the servo step's ``joint_residual``, ``-J_T^+ e``): at 320x240
+the band's 1.5 px are ~1.3 mm at the set-point depth (and yaw errors of 1 deg were seen), as much as the place
+check's tolerance.
+
 - GRASP: the tool follows the part (moving or not) to the pose ``grasp_offset`` away from the converged one
   (flange frame: the servo set-point has the part under the camera rig, so the tool moves over it by the
   rig's offset and descends by the offset's z) with :class:`~ibvs_controller.grasp.GraspApproach`, switches
@@ -100,7 +106,8 @@ class TaskSettings:
 
 @dataclass(frozen=True)
 class TaskInputs:
-    """What the node knows when a frame arrives."""
+    """What the node knows when a frame arrives; ``q_image`` are the joints when the image was taken (``None``:
+    ``q``)."""
 
     now: float
     q: np.ndarray | None
@@ -109,6 +116,12 @@ class TaskInputs:
     period: float = 1.0 / 30.0
     part: PartObservation | None = None
     max_gain: float = float("inf")
+    q_image: np.ndarray | None = None
+
+    @property
+    def joints_seen_from(self) -> np.ndarray | None:
+        """The joints the frame's features were seen from."""
+        return self.q if self.q_image is None else self.q_image
 
 
 @dataclass(frozen=True)
@@ -138,6 +151,7 @@ class Task:
     state: TaskState = TaskState.IDLE
     phase: str = ""
     converged_since: float | None = None
+    hold_joints: list[np.ndarray] = field(default_factory=list)
     target: np.ndarray | None = None
     suction_request: bool | None = None
     switched_at: float | None = None
@@ -242,16 +256,16 @@ class Task:
         if self.state == TaskState.LOST:
             self.set_state(TaskState.SERVOING)
         if self.state == TaskState.CONVERGED and self.settings.auto_grasp:
-            self.begin_grasp(inputs.q, inputs.part)
+            self.begin_grasp(inputs.joints_seen_from + servo(setpoint).joint_residual, inputs.part)
             if self.approach is not None:
                 return self._follow(inputs)
             return _zero()
         step = servo(setpoint)
-        if self.on_servo_error(step.max_point_error_px, inputs.now):
+        if self.on_servo_step(step, inputs.joints_seen_from, inputs.now):
             if placing:
-                self.begin_place_descent(inputs.q)
+                self.begin_place_descent(self.converged_joints)
             elif checking:
-                self.check_placement(inputs.q, inputs.part)
+                self.check_placement(self.converged_joints, inputs.part)
             elif self.state == TaskState.SERVOING:
                 self.set_state(TaskState.CONVERGED)
         return TaskStep(command=step.command.velocity, servo=step, servo_active=True)
@@ -311,14 +325,23 @@ class Task:
         elif self.state == TaskState.IDLE:
             self.tracker_on_fixture = False
 
-    def on_servo_error(self, max_point_error_px: float, now: float) -> bool:
-        """Track convergence; True once every feature has stayed within ``converge_px`` for ``converge_hold_s``."""
-        if max_point_error_px >= self.settings.converge_px:
+    def on_servo_step(self, step: ServoStep, seen_from: np.ndarray, now: float) -> bool:
+        """Track convergence; True once every feature has stayed within ``converge_px`` for ``converge_hold_s``.
+        Each frame of the hold adds where it says the set-point is met (``seen_from`` plus the step's joint
+        residual) to :attr:`converged_joints`."""
+        if step.max_point_error_px >= self.settings.converge_px:
             self.converged_since = None
             return False
         if self.converged_since is None:
-            self.converged_since = now
+            self.converged_since, self.hold_joints = now, []
+        self.hold_joints.append(seen_from + step.joint_residual)
         return now - self.converged_since >= self.settings.converge_hold_s
+
+    @property
+    def converged_joints(self) -> np.ndarray:
+        """The joints that meet the set-point on a static target, averaged over the convergence hold: the
+        servo stops anywhere inside its ``converge_px`` band, each frame's residual says where inside it."""
+        return np.mean(self.hold_joints, axis=0)
 
     def begin_place_servo(self) -> None:
         """The tracker now sees the fixture's marker: servo on the place set-point."""
@@ -326,7 +349,7 @@ class Task:
         self.set_state(TaskState.PLACE, "servo")
 
     def begin_place_descent(self, q: np.ndarray) -> None:
-        """Converged above the fixture: descend by the grasp descent."""
+        """Converged above the fixture: descend by the grasp descent from ``q``, the :attr:`converged_joints`."""
         self.closest_descent = None
         self.target = q.copy()
         self.target[QUILL] += self.descent
@@ -359,7 +382,8 @@ class Task:
         by ``grasp_offset``, as for the first grasp) against where the tool released it, in position and yaw.
         Done within ``place_check_tolerance`` and ``place_check_yaw_tolerance``; otherwise pick the part again
         while placements are left (then FAULT). The servo's convergence is the measurement: the static
-        pick's accuracy, whatever offset the set-point teaches between the rig and the part."""
+        pick's accuracy, whatever offset the set-point teaches between the rig and the part: ``q`` are the
+        :attr:`converged_joints`, where the set-point is met, not where inside its band the servo stopped."""
         grasp = self.kinematics.forward(q) @ homogeneous(np.eye(3), np.array(self.settings.grasp_offset, dtype=float))
         distance = float(np.linalg.norm(grasp[:2, 3] - self.release_flange[:2, 3]))
         yaw = abs(wrap_angle(yaw_of(grasp) - yaw_of(self.release_flange)))

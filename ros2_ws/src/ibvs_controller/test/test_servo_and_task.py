@@ -39,6 +39,16 @@ def test_servo_steps_converge_on_ideal_features(settings):
     assert step.max_point_error_px < 0.5
 
 
+@pytest.mark.parametrize("mode", ["stereo", "mono"])
+def test_the_joint_residual_is_where_the_setpoint_is_met(mode):
+    points = table_square(KIN, RIG, Q_GOAL)
+    offset = np.array([0.004, -0.006, 0.003, 0.02])
+    step = servo_step(features_at(points, Q_GOAL + offset), setpoint_of(points), Q_GOAL + offset,
+                      ServoSettings(mode=mode), KIN, RIG.camera, RIG.baseline, RIG.flange_to_left, 1.0 / 30.0)
+    assert step.max_point_error_px > 3.0
+    np.testing.assert_allclose(step.joint_residual, -offset, atol=0.03 * np.abs(offset).max())
+
+
 def test_adaptive_gain_has_visps_form_values_and_slope_at_zero():
     settings = ServoSettings(adaptive_gain=True, gain_at_zero=6.0, gain_at_infinity=2.0, gain_slope=0.3)
     assert settings.gain_for(0.0) == pytest.approx(6.0)

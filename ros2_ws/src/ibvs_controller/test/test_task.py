@@ -24,6 +24,7 @@ class World:
         self.task, self.q, self.now = task, np.array([0.3, 1.2, 0.02, 0.3]), 10.0
         self.error_px, self.usable, self.servoed_on, self.servo_velocity = 20.0, True, [], 0.01
         self.part_start, self.part_velocity = np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2)
+        self.residual = np.zeros(4)
 
     def part(self) -> PartObservation:
         """The part's exact pose and planar velocity now (it moves at ``part_velocity``)."""
@@ -34,9 +35,10 @@ class World:
         self.servoed_on.append(setpoint)
         command = JointCommand(np.full(4, self.servo_velocity), self.error_px, 1.0, 1.0, ())
         return ServoStep(command=command, error=np.zeros(16), max_point_error_px=self.error_px,
-                         mean_point_error_px=self.error_px, gain=1.0)
+                         mean_point_error_px=self.error_px, gain=1.0, joint_residual=self.residual.copy())
 
     def frame(self):
+        self.seen_from = self.q.copy()
         inputs = TaskInputs(now=self.now, q=self.q.copy(), features_usable=self.usable, ready=True, part=self.part())
         step = self.task.step(inputs, self.servo)
         self.q = self.q + step.command * PERIOD
@@ -122,13 +124,32 @@ def test_a_lost_target_stops_the_robot_and_servoing_resumes_when_it_returns():
     assert world.frame().command.any() and task.state == TaskState.SERVOING
 
 
-def test_convergence_needs_the_error_held_below_the_bound():
+def test_the_grasp_is_planned_from_where_the_setpoint_is_met():
+    task = make_task()
+    world = World(task)
+    task.enable(True)
+    world.error_px, world.servo_velocity = 0.5, 0.0
+    world.residual = np.array([0.003, -0.002, 0.0, 0.01])
+    world.until(lambda s: task.state == TaskState.GRASP)
+    expected = KIN.forward(world.seen_from + world.residual) @ homogeneous(np.eye(3), np.array(task.settings.grasp_offset))
+    np.testing.assert_allclose(task.approach.goal(world.now - PERIOD), expected, atol=1e-9)
+
+
+def servo_result(error_px: float, residual: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)) -> ServoStep:
+    command = JointCommand(np.zeros(4), error_px, 1.0, 1.0, ())
+    return ServoStep(command=command, error=np.zeros(16), max_point_error_px=error_px, mean_point_error_px=error_px,
+                     gain=1.0, joint_residual=np.array(residual))
+
+
+def test_convergence_needs_the_error_held_below_the_bound_and_averages_where_the_setpoint_is_met():
     task = make_task(auto_grasp=False)
     task.enable(True)
-    assert not task.on_servo_error(0.5, 10.0)
-    assert not task.on_servo_error(1.2, 10.1)
-    assert not task.on_servo_error(0.5, 10.2)
-    assert task.on_servo_error(0.5, 10.45)
+    q = np.array([0.3, 1.2, 0.02, 0.3])
+    assert not task.on_servo_step(servo_result(0.5, (9.0, 9.0, 9.0, 9.0)), q, 10.0)
+    assert not task.on_servo_step(servo_result(1.2), q, 10.1)
+    assert not task.on_servo_step(servo_result(0.5, (0.01, 0.0, 0.0, -0.02)), q, 10.2)
+    assert task.on_servo_step(servo_result(0.5, (0.03, 0.0, 0.0, 0.0)), q + 0.01, 10.45)
+    np.testing.assert_allclose(task.converged_joints, q + np.array([0.025, 0.005, 0.005, -0.005]))
 
 
 def test_a_refused_marker_switch_a_failed_grip_and_a_missing_place_setpoint_are_faults():
@@ -236,15 +257,16 @@ def test_a_grip_that_holds_nothing_lifts_servoes_again_and_retries_until_its_att
 
 class GrippingWorld(World):
     """A world whose suction holds the part ``grip_errors[k]`` (m, base x) off the tool at the k-th grip,
-    carries it with the flange and leaves it where it is released; the servo on the pick set-point puts the
-    rig over a resting part at once (the grasp offset away from its grasp pose, at the height it is at); the
-    task's requests are answered."""
+    carries it with the flange and leaves it where it is released; in PLACE:check the rig is over the resting
+    part at once (the grasp offset away from its grasp pose, at the height it is at), but for the joints
+    ``check_stop`` (where the servo stopped inside its band); the task's requests are answered."""
 
     def __init__(self, task: Task, grip_errors: list[float]) -> None:
         super().__init__(task)
         self.error_px, self.servo_velocity = 0.5, 0.0
         self.grip_errors, self.held, self.resting = list(grip_errors), None, None
         self.part_to_grasp = None
+        self.check_stop = np.zeros(4)
 
     def part(self) -> PartObservation:
         if self.held is not None:
@@ -255,15 +277,13 @@ class GrippingWorld(World):
             return super().part()
         return PartObservation(self.now, np.array([*pose[:3, 3], np.arctan2(pose[1, 0], pose[0, 0])]), np.zeros(2))
 
-    def servo(self, setpoint: SetPoint) -> ServoStep:
+    def frame(self):
         if self.resting is not None and self.task.phase == "check":
             offset = homogeneous(np.eye(3), np.array(self.task.settings.grasp_offset))
             over = self.resting @ self.part_to_grasp @ np.linalg.inv(offset)
             over[2, 3] = KIN.forward(self.q)[2, 3]
-            self.q = KIN.inverse(over[:3, 3], float(np.arctan2(over[1, 0], over[0, 0])), elbow_up=True)
-        return super().servo(setpoint)
-
-    def frame(self):
+            self.q = KIN.inverse(over[:3, 3], float(np.arctan2(over[1, 0], over[0, 0])), elbow_up=True) + \
+                self.check_stop
         step = super().frame()
         if isinstance(step.request, SetSuction):
             if step.request.on:
@@ -319,6 +339,20 @@ def test_the_place_check_also_measures_the_yaw_and_is_off_without_a_tolerance():
     unchecked.enable(True)
     world.until(lambda s: unchecked.state in (TaskState.IDLE, TaskState.FAULT), frames=6000)
     assert unchecked.status == "IDLE:done" and "PLACE:look" not in unchecked.history
+
+
+@pytest.mark.parametrize("residual_reported, outcome", [(True, "IDLE:done"), (False, "FAULT:placed")])
+def test_the_place_check_measures_where_the_setpoint_is_met_not_where_the_servo_stopped(residual_reported, outcome):
+    task = make_task(place_check_tolerance=0.001, place_attempts=1)
+    world = GrippingWorld(task, [0.0])
+    task.enable(True)
+    world.until(lambda s: task.status == "PLACE:check", frames=6000)
+    world.check_stop = np.array([0.004, -0.004, 0.0, 0.02])
+    world.residual = -world.check_stop if residual_reported else np.zeros(4)
+    world.until(lambda s: task.state in (TaskState.IDLE, TaskState.FAULT), frames=600)
+    assert task.status.startswith(outcome), task.status
+    distance, yaw = task.placement_error
+    assert (distance < 1e-6 and yaw < 1e-6) == residual_reported
 
 
 def test_a_place_check_that_never_sees_the_part_ends_unchecked_after_its_timeout():
