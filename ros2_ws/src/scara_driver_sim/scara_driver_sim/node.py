@@ -85,9 +85,9 @@ class ScaraDriverNode(DriverCommands, Node):
                                 "(empty: static_aruco)", read_only=True)
         self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
                                  choices=("realtime", "lockstep"), read_only=True)
-        renderer = declare(self, "renderer", "auto", "PyBullet renderer; auto: EGL when it works here and the "
-                           "image is at most 1024x768, else TinyRenderer", choices=("auto", "tiny", "egl"),
-                           read_only=True)
+        renderer = declare(self, "renderer", "auto", "PyBullet renderer; auto: TinyRenderer for images up to "
+                           "320x240 and above 1024x768, EGL between when it works here (the faster one)",
+                           choices=("auto", "tiny", "egl"), read_only=True)
         parallel_render = declare(self, "parallel_render", True, "TinyRenderer: render the right camera in a "
                                   "second process while this one renders the left (the same images, sooner)",
                                   read_only=True)

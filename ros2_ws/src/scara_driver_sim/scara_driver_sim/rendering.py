@@ -6,10 +6,14 @@ OpenCV convention used here (pixel (0, 0) is the centre of the top-left pixel) t
 shifted by (0, 1) px (TinyRenderer) or (0.5, 0.5) px (EGL). Checked against the centroids of rendered discs
 and the corners of rendered squares at 320x240 and 640x480 (within 0.03 px of their projections,
 tests/test_world.py). EGL misplaces the features of images larger than 1024 x 768 by up to 0.7 px
-(measured at 1088 x 816 and 1280 x 960), so ``auto`` renders those with TinyRenderer. The near plane sits
+(measured at 1088 x 816 and 1280 x 960), so ``auto`` renders those with TinyRenderer, and images of up to
+320 x 240 too: there TinyRenderer, its right camera in a second process, renders a pair 1.3-2.3x faster
+than EGL on Mesa's llvmpipe (docs/benchmarks.md, the simulator's table). The near plane sits
 at 5 cm: at 1 cm EGL's depth buffer merged a 0.1 mm thick mark with the face it lies on, 27 cm away.
 """
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -17,6 +21,17 @@ from scara_description.camera import PinholeCamera
 
 PIXEL_OFFSET = {"tiny": (0.0, 1.0), "egl": (0.5, 0.5)}
 EGL_LARGEST_IMAGE = (1024, 768)
+TINY_FASTER_PIXELS = 320 * 240
+"""Images of up to this many pixels are rendered faster by TinyRenderer (two processes) than by EGL."""
+
+
+def auto_renderer(camera: PinholeCamera, egl_works: Callable[[], bool]) -> str:
+    """The renderer ``auto`` picks for images of ``camera``'s size: TinyRenderer up to ``TINY_FASTER_PIXELS``
+    and above ``EGL_LARGEST_IMAGE``, EGL between when ``egl_works()`` (asked only then: it probes)."""
+    if camera.width * camera.height <= TINY_FASTER_PIXELS:
+        return "tiny"
+    fits = camera.width <= EGL_LARGEST_IMAGE[0] and camera.height <= EGL_LARGEST_IMAGE[1]
+    return "egl" if fits and egl_works() else "tiny"
 
 
 def opengl_view_matrix(world_to_camera_pose: np.ndarray) -> list[float]:

@@ -20,9 +20,9 @@ from scara_description.transforms import homogeneous, quaternion_from_matrix, ro
 from scara_description.urdf import scara_urdf
 from scara_driver_sim.render_worker import RenderWorker, SceneState
 from scara_driver_sim.rendering import (
-    EGL_LARGEST_IMAGE,
     LensDistortion,
     add_noise,
+    auto_renderer,
     opengl_projection_matrix,
     opengl_view_matrix,
 )
@@ -149,9 +149,7 @@ class SimWorld:
         self.rig = spec.rig()
         self.camera = self.rig.camera
         self._render_camera = supersampled(self.camera, spec.supersampling)
-        egl_fits = self._render_camera.width <= EGL_LARGEST_IMAGE[0] and \
-            self._render_camera.height <= EGL_LARGEST_IMAGE[1]
-        self.renderer = ("egl" if egl_fits and egl_available() else "tiny") if renderer == "auto" else renderer
+        self.renderer = auto_renderer(self._render_camera, egl_available) if renderer == "auto" else renderer
         if self.renderer not in ("tiny", "egl"):
             raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
         self.physics_period = 1.0 / physics_rate

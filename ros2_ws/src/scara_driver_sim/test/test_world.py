@@ -272,3 +272,20 @@ def test_a_render_worker_that_never_reports_ready_is_stopped_with_an_error(monke
         render_worker.RenderWorker(ROUND, "tiny", ScaraKinematics())
     assert time.monotonic() - started < 10.0
 
+
+def test_auto_renders_small_and_very_large_images_with_tinyrenderer_and_probes_egl_only_between():
+    from scara_description.camera import PinholeCamera
+    from scara_driver_sim.rendering import auto_renderer
+
+    probes = []
+
+    def egl_works(answer):
+        return lambda: probes.append(answer) or answer
+
+    def sized(width, height):
+        return PinholeCamera(width / 2, width / 2, width / 2, height / 2, width, height)
+
+    assert auto_renderer(sized(320, 240), egl_works(True)) == "tiny" and probes == []
+    assert auto_renderer(sized(640, 480), egl_works(True)) == "egl" and probes == [True]
+    assert auto_renderer(sized(640, 480), egl_works(False)) == "tiny"
+    assert auto_renderer(sized(1280, 960), egl_works(True)) == "tiny" and len(probes) == 2
