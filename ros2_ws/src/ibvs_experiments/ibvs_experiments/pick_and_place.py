@@ -515,6 +515,8 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     misalignment = None if gripped_at is None else monitor.grasp_misalignment(gripped_at)
     if misalignment is not None:
         report["grasp_misalignment_mm"], report["grasp_yaw_misalignment_deg"] = misalignment
+    grips = [monitor.grasp_misalignment(t) for t, s in monitor.status if s == "GRASP:grip"]
+    report["grip_misalignments_mm"] = [None if m is None else round(m[0], 3) for m in grips]
     steps = np.array(monitor.steps).reshape(-1, 4)
     report["series"] = {"t": (steps[:, 0] - enabled_at).round(4).tolist(),
                         "max_point_error_px": steps[:, 1].round(3).tolist(),

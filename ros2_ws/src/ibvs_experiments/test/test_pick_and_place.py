@@ -28,6 +28,9 @@ def test_stereo_pick_and_place_succeeds_in_lockstep_and_converges_fast(ros_env, 
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
     assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
     assert report["convergence_time_s"] < 3.0 and report["grasp_misalignment_mm"] < 1.5
+    grips = report["states"].count("GRASP:grip")
+    assert len(report["grip_misalignments_mm"]) == grips and \
+        report["grip_misalignments_mm"][-1] == round(report["grasp_misalignment_mm"], 3)
     assert report["placement_error_mm"] <= 2.0 and report["placement_yaw_error_deg"] <= 2.0
     states = report["states"]
     assert states.index("SERVOING") < states.index("CONVERGED") < states.index("PLACE:servo")
