@@ -6,8 +6,8 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
 
 - ``static``: stereo, static ArUco part from the Table 1 start, ``--task track`` for 4 s: settling time to
   1.0 px held 0.5 s, of the mean point error and of the max point error (with image noise the max of
-  eight corner coordinates jitters up to ~1.2 px at rest), and overshoot (lockstep 640x480 and realtime
-  320x240);
+  eight corner coordinates jitters up to ~1.2 px at rest), overshoot, and the first servo step's time after
+  the enable (lockstep 640x480 and realtime 320x240);
 - ``tracking``: the circle, figure-eight and line with the EKF, the CA filter and the IMM: tracking RMS of the
   measured features and from ground truth, and the measurement error (lockstep 640x480; realtime 320x240 with
   the IMM or ``--realtime-estimator``, the circle also without the latency compensation, to compare);
@@ -207,7 +207,7 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
             errors = errors[np.isfinite(errors).all(axis=1)]
             overshoot = 100.0 * overshoot_fraction(errors) if len(errors) else None
         return {"success": settled is not None and report.get("joint_limit_violations") == 0, "settling_s": settled,
-                "settling_max_s": settled_max, "overshoot_pct": overshoot,
+                "settling_max_s": settled_max, "overshoot_pct": overshoot, "first_step_s": report.get("first_step_s"),
                 "joint_limit_violations": report.get("joint_limit_violations")}
     tracking = tracking_figures(times, max_errors, mean_errors, 1.5) if times.size else None
     rms = None if tracking is None else tracking.tracking_rms_px
@@ -237,9 +237,9 @@ def summary(trials: list[Trial]) -> dict:
         result[group] = {}
         print(f"\n{group}")
         for label, results in labels.items():
-            keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "tracking_rms_px", "tracking_rms_true_px",
-                                "measurement_error_rms_px", "measurement_bias_px", "convergence_s", "grasp_s",
-                                "attempts", "misalignment_mm", "first_placement_mm", "placement_mm", "placement_deg",
+            keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "first_step_s", "tracking_rms_px",
+                                "tracking_rms_true_px", "measurement_error_rms_px", "measurement_bias_px", "convergence_s",
+                                "grasp_s", "attempts", "misalignment_mm", "first_placement_mm", "placement_mm", "placement_deg",
                                 "placements", "cycle_s") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"

@@ -471,7 +471,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         raise RuntimeError("no features from the tracker, or no joint states from the driver")
     from std_srvs.srv import SetBool, Trigger
 
-    if reproducible(args) and args.estimator != "none" and not wait_until(node, lambda: predictor_ready(monitor), 60.0):
+    if not wait_until(node, lambda: predictor_ready(monitor), 60.0):
         raise RuntimeError("the target predictor has not taken in the first frame")
     if reproducible(args):
         name, request = "/sim/start", Trigger.Request()
@@ -546,8 +546,11 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
 def predictor_ready(monitor: Monitor) -> bool:
     """The predictor's last status reports a frame taken in with its joint state and camera_info.
 
-    Its filters then start from the first frame in every run. A part that frame does not show (a moving part
-    whose drawn phase puts it out of view) is taken up when it comes into view: the controller waits in LOST.
+    Every run waits for it before enabling. In lockstep the filters then start from the first frame in every
+    run. In realtime the servo's first step then follows the enable within a frame or two, where it came up to
+    0.8 s later (the predictor's joint-state subscription still being matched), time that the convergence and
+    grasp times counted. A part that frame does not show (a moving part whose drawn phase puts it out of view)
+    is taken up when it comes into view: the controller waits in LOST.
     """
     return bool(monitor.predictor_status) and int(monitor.predictor_status[-1].get("frames", 0)) > 0
 
@@ -580,6 +583,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     report |= figures.as_dict() | truth | {
         "enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status], "final_state": monitor.state,
         "dead_nodes": pipeline.dead(), "steps": len(steps), "duration_s": args.duration,
+        "first_step_s": float(steps[0, 0] - enabled_at) if len(steps) else None,
         "metric_window_end_s": None if not np.isfinite(window_end) else window_end - enabled_at,
         "part_speed_m_s": spec.path.speed,
         "feature_depth_m": depth, "gain": gain,
