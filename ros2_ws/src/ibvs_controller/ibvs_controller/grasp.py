@@ -20,7 +20,12 @@ The last 7-9 cm of the descent are blind: with the tool over the part, the tool 
 cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the last
 measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the view
 by ``loss_timeout``). With ``blind_height`` the quill waits that high above the grasp height until the tool is
-over the part (within ``position_tolerance``), so that a fast quill spends only its plunge blind. The SCARA's
+over the part, so that a fast quill spends only its plunge blind.
+
+"Over the part" is within ``position_tolerance`` plus the distance the part moves in one frame: a part at
+rest is gripped within the tolerance (0.3 mm: a millimetre put its re-pick from the fixture up to 1.2 mm
+off), a moving one within what a command held for a frame can resolve (0.97 mm at 2 cm/s and 30 Hz), so
+that the tight tolerance does not hold its grip back. The SCARA's
 Jacobian is decoupled: the quill alone moves z, and (x, y, yaw) are solved with the other three joints.
 """
 from __future__ import annotations
@@ -120,7 +125,7 @@ class GraspSettings:
     overshoot: float = 0.0015
     blind_height: float = 0.0
     descend_within: float = 0.04
-    position_tolerance: float = 0.001
+    position_tolerance: float = 0.0003
     height_tolerance: float = 0.002
     yaw_tolerance: float = 0.006
     yaw_blend: float = 0.0
@@ -168,7 +173,7 @@ class GraspApproach:
              previous: np.ndarray | None = None) -> GraspStep:
         """The joint velocity at time ``t`` (the actuation time of the command) from joints ``q``, to hold for
         ``period`` after the ``previous`` command (zero by default); both gains at most ``max_gain`` (the loop's
-        delay bounds them)."""
+        delay bounds them). Reached within ``position_tolerance`` plus the part's travel in ``period``."""
         s = self.settings
         gain, descent_gain = min(s.gain, max_gain), min(s.descent_gain, max_gain)
         goal = self.goal(t)
@@ -176,6 +181,7 @@ class GraspApproach:
         planar_error = goal[:2, 3] - flange[:2, 3]
         yaw_error = wrap_angle(yaw_of(goal) - yaw_of(flange))
         distance = float(np.linalg.norm(planar_error))
+        tolerance = s.position_tolerance + period * float(np.linalg.norm(self.part.velocity))
         twist = np.array([*self.part.velocity, 0.0]) + gain * np.array([*planar_error, yaw_error])
         jacobian = self.kinematics.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]
         if abs(np.linalg.det(jacobian)) < 1e-9:
@@ -184,7 +190,7 @@ class GraspApproach:
         velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
         allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
         travel = allowed * (flange[2, 3] - goal[2, 3])
-        if s.blind_height > 0.0 and distance > s.position_tolerance:
+        if s.blind_height > 0.0 and distance > tolerance:
             travel = min(travel, max(0.0, flange[2, 3] - goal[2, 3] - s.blind_height))
         velocity, _ = self.limits.scale_into_velocity(velocity)
         limit, acceleration = self.limits.velocity[QUILL], self.limits.acceleration[QUILL]
@@ -195,6 +201,6 @@ class GraspApproach:
             speed = min(speed, frame_held_speed(abs(travel) + s.overshoot, current, limit, acceleration, period))
         velocity[QUILL] = np.sign(travel) * speed
         height_error = abs(flange[2, 3] - goal[2, 3])
-        reached = distance < s.position_tolerance and height_error < s.height_tolerance and \
+        reached = distance < tolerance and height_error < s.height_tolerance and \
             abs(yaw_error) < s.yaw_tolerance
         return GraspStep(velocity=velocity, position_error=distance, reached=reached)

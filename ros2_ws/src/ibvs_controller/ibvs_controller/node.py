@@ -192,8 +192,8 @@ class IbvsControllerNode(Node):
                                    "fully once the tool is this close to over the part (m)", minimum=0.001,
                                    maximum=0.2, read_only=True),
             position_tolerance=declare(self, "grasp_position_tolerance", defaults.position_tolerance, "grip once "
-                                       "the tool is this close to over the part (m) ...", minimum=1e-4, maximum=0.01,
-                                       read_only=True),
+                                       "the tool is this close to over the part (m), plus the part's travel in a "
+                                       "frame ...", minimum=1e-4, maximum=0.01, read_only=True),
             height_tolerance=declare(self, "grasp_height_tolerance", defaults.height_tolerance, "... and this close "
                                      "to the grasp height (m)", minimum=1e-4, maximum=0.01, read_only=True),
             yaw_tolerance=declare(self, "grasp_yaw_tolerance", defaults.yaw_tolerance, "... and to its yaw (rad)",

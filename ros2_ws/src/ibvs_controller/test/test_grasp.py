@@ -94,7 +94,20 @@ def test_with_a_blind_height_the_quill_waits_above_it_until_the_tool_is_over_the
 
     assert quill_speed(0.002, 0.10) > 0.0, "above the blind height it descends while the tool closes in"
     assert quill_speed(0.002, 0.075) == pytest.approx(0.0, abs=1e-9), "not below it, 2 mm from over the part"
-    assert quill_speed(0.0005, 0.075) > 0.1, "over the part: the blind plunge"
+    assert quill_speed(0.0002, 0.075) > 0.1, "over the part: the blind plunge"
+
+
+@pytest.mark.parametrize("speed, reached", [(0.0, False), (0.02, True)])
+def test_a_part_at_rest_is_gripped_within_the_tolerance_a_moving_one_within_its_travel_in_a_frame(speed, reached):
+    """0.5 mm off over a part at rest is not yet over it (0.3 mm); over one at 2 cm/s it is (0.3 mm plus
+    the 0.67 mm the part moves in a 30 Hz frame)."""
+    part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.array([speed, 0.0]))
+    approach = GraspApproach(KIN, Q, part, np.array([0.0, 0.06, 0.05]))
+    goal = approach.goal(0.0)
+    q = KIN.inverse(goal[:3, 3] + np.array([0.0, 0.0005, 0.0]), float(np.arctan2(goal[1, 0], goal[0, 0])))
+    q[3] = Q[3] + (q[3] - Q[3] + np.pi) % (2 * np.pi) - np.pi
+    step = approach.step(0.0, q, period=1.0 / 30.0)
+    assert step.position_error == pytest.approx(0.0005, abs=1e-9) and step.reached is reached
 
 
 FAST_QUILL = ScaraKinematics(velocity_limits=np.array([1.5, 2.0, 1.0, 3.0]),
