@@ -3,8 +3,10 @@
 - time to rectify a 640x480 pair (maps computed once, remap per frame);
 - time of detection + matching + triangulation per pair, for the ArUco part and the round part;
 - the whole frame, raw rgb pair -> matched features, per part, as it was (the colour pair rectified, both
-  images searched whole) and as it is (the grey pair rectified, each image searched in a window around its
-  last features), interleaved frame by frame on a moving part so that both see the same machine load;
+  images searched whole), with the grey pair rectified and each image searched in a window around its last
+  features (``now``), and as the tracker runs by default (``raw``: the windows searched on the raw grey pair,
+  only the feature points rectified), interleaved frame by frame on a moving part so that all see the same
+  machine load;
 - pixel error of detected features and depth error of triangulated points at 0.1-0.4 m, with image
   noise, with and without the paper's preprocessing (wavelet denoising, sharpening), and with window search;
 - stereo calibration on OpenCV's sample pairs: RMS reprojection error and baseline in squares.
@@ -24,6 +26,7 @@ import numpy as np
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import preprocess
+from feature_tracker.raw_points import PointRectifier
 from feature_tracker.region import RegionOfInterestDetector
 from feature_tracker.targets import make_target
 from ibvs_core.files import write_atomically
@@ -134,8 +137,9 @@ def detection_ms(part: str, repeats: int) -> float:
 
 def frame_ms(part: str, frames: int) -> dict[str, dict[str, float]]:
     """Raw rgb pair -> features of a part sliding at 2 cm/s, 0.25 m under the rig, noise 1 grey level: the
-    version before (colour pair rectified, whole-image search) and now (grey pair rectified, window search)
-    on the same frames, alternately; median and p99 of each (ms), and the window's share of searches."""
+    version before (colour pair rectified, whole-image search), now (grey pair rectified, window search) and
+    raw (window search on the raw grey pair, the points rectified: the tracker's default) on the same frames,
+    alternately; median and p99 of each (ms), and the window's share of searches."""
     world = world_at_depth(part, 0.25, 1.0, PathSpec(type="linear", speed=0.02, direction=0.6, length=0.2))
     try:
         rng = np.random.default_rng(3)
@@ -154,6 +158,8 @@ def frame_ms(part: str, frames: int) -> dict[str, dict[str, float]]:
     settings = MatchingSettings()
     whole = make_target(part)
     windows = [RegionOfInterestDetector(make_target(part)) for _ in range(2)]
+    raw_windows = [RegionOfInterestDetector(make_target(part)) for _ in range(2)]
+    points = PointRectifier(k, np.zeros(5), np.eye(3), np.hstack([k, np.zeros((3, 1))]))
 
     def before(left: np.ndarray, right: np.ndarray) -> int:
         rect = rectifier.rectify(left, right)
@@ -166,11 +172,15 @@ def frame_ms(part: str, frames: int) -> dict[str, dict[str, float]]:
         return int(match_and_triangulate(windows[0].detect(grey[0]), windows[1].detect(grey[1]), camera, baseline,
                                          settings)[0].valid.sum())
 
-    samples: dict[str, list[float]] = {"before": [], "now": []}
-    matched = {"before": 0, "now": 0}
+    def raw(left: np.ndarray, right: np.ndarray) -> int:
+        found = [points.rectify(d.detect(cv2.cvtColor(i, cv2.COLOR_RGB2GRAY))) for d, i in zip(raw_windows, (left, right))]
+        return int(match_and_triangulate(*found, camera, baseline, settings)[0].valid.sum())
+
+    samples: dict[str, list[float]] = {"before": [], "now": [], "raw": []}
+    matched = {"before": 0, "now": 0, "raw": 0}
     window_searches = 0
     for left, right in pairs:
-        for name, function in (("before", before), ("now", now)):
+        for name, function in (("before", before), ("now", now), ("raw", raw)):
             start = time.perf_counter()
             matched[name] += function(left, right)
             samples[name].append((time.perf_counter() - start) * 1e3)
@@ -206,8 +216,10 @@ def main() -> int:
         figures = report["frame_ms"][part] = frame_ms(part, args.pipeline_frames)
         print(f"raw rgb pair -> features, {part}, {args.pipeline_frames} frames of a moving part: before "
               f"{figures['before']['median_ms']:.2f} ms (p99 {figures['before']['p99_ms']:.2f}), now "
-              f"{figures['now']['median_ms']:.2f} ms (p99 {figures['now']['p99_ms']:.2f}); features matched "
-              f"{figures['before']['features_matched']} / {figures['now']['features_matched']}; "
+              f"{figures['now']['median_ms']:.2f} ms (p99 {figures['now']['p99_ms']:.2f}), raw pair (the default) "
+              f"{figures['raw']['median_ms']:.2f} ms (p99 {figures['raw']['p99_ms']:.2f}); features matched "
+              f"{figures['before']['features_matched']} / {figures['now']['features_matched']} / "
+              f"{figures['raw']['features_matched']}; "
               f"window searches {100 * figures['window_share']:.0f} %", flush=True)
     report["accuracy"] = {}
     print(f"accuracy vs ground truth (noise std {args.noise}, {args.frames} frames each):")

@@ -198,12 +198,24 @@ class RoundPartTarget:
         u0, v0 = int(round(seed[0])), int(round(seed[1]))
         top, left = max(v0 - radius, 0), max(u0 - radius, 0)
         window = grey[top:v0 + radius + 1, left:u0 + radius + 1].astype(float)
-        level = 0.5 * (window.min() + np.percentile(window, 90))
+        level = 0.5 * (window.min() + _percentile_90(window.ravel()))
         darkness = np.clip(level - window, 0.0, None)
-        if darkness.sum() <= 0.0:
+        total = darkness.sum()
+        if total <= 0.0:
             return seed.astype(float)
-        vs, us = np.mgrid[top:top + window.shape[0], left:left + window.shape[1]]
-        return np.array([(darkness * us).sum() / darkness.sum(), (darkness * vs).sum() / darkness.sum()])
+        columns, rows = darkness.sum(axis=0), darkness.sum(axis=1)
+        return np.array([columns @ np.arange(left, left + columns.size) / total,
+                         rows @ np.arange(top, top + rows.size) / total])
+
+
+def _percentile_90(values: np.ndarray) -> float:
+    """``np.percentile(values, 90)`` (linear interpolation) from a partial sort: a tenth of its time on the
+    few hundred pixels of a hole's window, where it was half of the round part's detection."""
+    position = 0.9 * (values.size - 1)
+    low = int(position)
+    high = min(low + 1, values.size - 1)
+    ordered = np.partition(values, (low, high))
+    return float(ordered[low] + (position - low) * (ordered[high] - ordered[low]))
 
 
 @dataclass

@@ -6,7 +6,14 @@ import pytest
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
 from feature_tracker.preprocessing import sharpen, wavelet_denoise
-from feature_tracker.targets import BlobTarget, RoundPartTarget, TargetConfigError, make_target, refine_quad_corners
+from feature_tracker.targets import (
+    BlobTarget,
+    RoundPartTarget,
+    TargetConfigError,
+    _percentile_90,
+    make_target,
+    refine_quad_corners,
+)
 from scara_description.transforms import invert_transform
 from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld
@@ -162,3 +169,11 @@ def test_the_roundness_test_refuses_squares_bars_and_crescents(shape):
         radius = np.hypot(us - 30, vs - 30)
         mask = (radius <= 20) & (radius >= 12) & (us >= 30)
     assert not RoundPartTarget._round(_blob_stats(mask))
+
+
+@pytest.mark.parametrize("size", [1, 2, 3, 10, 97, 1369])
+def test_the_holes_surround_level_is_numpys_90th_percentile(size):
+    rng = np.random.default_rng(size)
+    for _ in range(50):
+        values = rng.integers(0, 256, size).astype(float)
+        assert _percentile_90(values) == pytest.approx(np.percentile(values, 90), abs=1e-9)
