@@ -512,11 +512,11 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                "final_error_px": float(monitor.converged_step.get("max_point_error_px", "nan")),
                "final_error_norm_px": float(monitor.converged_step.get("error_norm_px", "nan")),
                "place_final_error_px": float(monitor.last_step.get("max_point_error_px", "nan"))}
-    misalignment = None if gripped_at is None else monitor.grasp_misalignment(gripped_at)
+    grips = [(t, monitor.grasp_misalignment(t)) for t, s in monitor.status if s == "GRASP:grip"]
+    report["grip_misalignments_mm"] = [None if m is None else round(m[0], 3) for _, m in grips]
+    misalignment = next((m for t, m in grips if t == gripped_at), None)
     if misalignment is not None:
         report["grasp_misalignment_mm"], report["grasp_yaw_misalignment_deg"] = misalignment
-    grips = [monitor.grasp_misalignment(t) for t, s in monitor.status if s == "GRASP:grip"]
-    report["grip_misalignments_mm"] = [None if m is None else round(m[0], 3) for m in grips]
     steps = np.array(monitor.steps).reshape(-1, 4)
     report["series"] = {"t": (steps[:, 0] - enabled_at).round(4).tolist(),
                         "max_point_error_px": steps[:, 1].round(3).tolist(),
