@@ -282,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain-base", type=int, default=120)
     parser.add_argument("--domain-count", type=int, default=100,
                         help="ROS domain ids base .. base + count - 1, one per trial in turn (away from the tests' 1..101)")
-    parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
+    parser.add_argument("--renderer", choices=("tiny", "egl"), default="tiny")
     parser.add_argument("--supersampling", type=int, choices=(1, 2, 3, 4), default=None,
                         help="every trial's camera renders each pixel from K x K samples (slower)")
     parser.add_argument("--report-only", action="store_true",

@@ -4,7 +4,8 @@ Prints the figures and writes them as JSON (default results/simulator.json). The
 simulated seconds per wall second with two cameras rendered at 30 Hz and physics at 240 Hz, in-process;
 lockstep throughput is the same through the ROS graph: the driver node in lockstep mode and an
 answering node that replies to every frame (images crossing processes over DDS). Each with the pair
-rendered by one process and with the right camera rendered by a second one (``parallel_render``).
+rendered by one process and with the right camera rendered by a second one (``parallel_render``). For
+TinyRenderer also one image with the table's top painted (the default) and drawn by TinyRenderer, alternately.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from ibvs_common.ros_env import ros_environment
 from ibvs_core.files import write_atomically
+from scara_driver_sim.rendering import opengl_view_matrix
 from scara_driver_sim.scenario import CameraSpec, Scenario
 from scara_driver_sim.world import SimWorld, egl_available
 
@@ -42,6 +44,17 @@ def in_process(renderer: str, camera: CameraSpec, sim_seconds: float, parallel: 
             start = time.perf_counter()
             world.render()
             renders[i] = time.perf_counter() - start
+        table = {}
+        if renderer == "tiny":
+            view = opengl_view_matrix(world.camera_poses()[0])
+            times = np.empty((10, 2))
+            for i in range(times.shape[0]):
+                for k, drawn in enumerate((False, True)):
+                    start = time.perf_counter()
+                    world.render_view(view, table_by_renderer=drawn)
+                    times[i, k] = time.perf_counter() - start
+            table = {"render_one_table_painted_ms": float(np.median(times[:, 0]) * 1e3),
+                     "render_one_table_drawn_ms": float(np.median(times[:, 1]) * 1e3)}
         frames = int(sim_seconds * camera.fps)
         start = time.perf_counter()
         for _ in range(frames):
@@ -52,7 +65,7 @@ def in_process(renderer: str, camera: CameraSpec, sim_seconds: float, parallel: 
     finally:
         world.close()
     return {"physics_step_us": float(np.median(steps) * 1e6), "render_pair_ms": float(np.median(renders) * 1e3),
-            "real_time_factor": frames / camera.fps / wall}
+            "real_time_factor": frames / camera.fps / wall, **table}
 
 
 def lockstep_throughput(renderer: str, camera: CameraSpec, wall_seconds: float, parallel: bool) -> dict[str, float]:
@@ -110,7 +123,8 @@ def main() -> int:
     args = parser.parse_args()
     renderers = ["tiny"] + (["egl"] if egl_available() else [])
     report: dict[str, dict] = {}
-    print("renderer  size     pair rendered by  physics step  render (pair)  real-time factor  lockstep sim s / wall s")
+    print("renderer  size     pair rendered by  physics step  render (pair)  real-time factor  lockstep sim s / wall s"
+          "  one image: table painted / drawn")
     for renderer in renderers:
         for size, camera in SIZES.items():
             for parallel in (False, True):
@@ -119,7 +133,9 @@ def main() -> int:
                 report[f"{renderer}_{size}{'_parallel' if parallel else ''}"] = figures
                 print(f"{renderer:8s}  {size:7s}  {'two processes' if parallel else 'one process':16s}  "
                       f"{figures['physics_step_us']:9.0f} us  {figures['render_pair_ms']:10.1f} ms"
-                      f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}", flush=True)
+                      f"  {figures['real_time_factor']:16.2f}  {figures['lockstep_sim_s_per_wall_s']:23.2f}"
+                      + (f"  {figures['render_one_table_painted_ms']:.1f} / {figures['render_one_table_drawn_ms']:.1f} ms"
+                         if "render_one_table_painted_ms" in figures else ""), flush=True)
     write_atomically(args.json, json.dumps(report, indent=2))
     print(f"written {args.json}")
     return 0

@@ -686,7 +686,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--firmware", choices=tuple(FIRMWARES), default="emulator",
                         help="serial: the Python firmware emulator, or the reference firmware's AVR build in simavr")
     parser.add_argument("--time-mode", choices=("lockstep", "realtime"), default="lockstep")
-    parser.add_argument("--renderer", choices=("auto", "tiny", "egl"), default="auto")
+    parser.add_argument("--renderer", choices=("tiny", "egl"), default="tiny")
     parser.add_argument("--small", action="store_true", help="320x240 images (fast; for tests)")
     parser.add_argument("--supersampling", type=int, choices=(1, 2, 3, 4), default=None,
                         help="render each pixel as the mean of K x K samples (K^2 times the render time)")

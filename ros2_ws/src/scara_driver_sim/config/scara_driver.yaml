@@ -8,7 +8,7 @@ scara_driver:
     firmware_timeout: 0.3        # serial: s without firmware frames before the link is STALLED
     scenario_file: ""            # empty: config/scenarios/static_aruco.yaml of scara_driver_sim
     time_mode: realtime          # realtime (paced to the wall clock) | lockstep (waits for the pipeline)
-    renderer: auto               # auto | tiny | egl
+    renderer: tiny               # tiny | egl
     physics_rate: 240.0          # Hz
     joint_state_rate: 100.0      # Hz
     watchdog_timeout: 0.1        # s without a valid command -> zero velocity

@@ -43,7 +43,7 @@ from scara_description.transforms import quaternion_from_matrix
 from scara_driver_sim.commands import DriverCommands, declare_safety_gate
 from scara_driver_sim.safety import CommandRejected
 from scara_driver_sim.scenario import load_scenario
-from scara_driver_sim.world import SimWorld
+from scara_driver_sim.world import RENDERERS, SimWorld
 
 FRAME_EPSILON = 1e-9
 REST_STEPS = 240
@@ -85,9 +85,9 @@ class ScaraDriverNode(DriverCommands, Node):
                                 "(empty: static_aruco)", read_only=True)
         self.time_mode = declare(self, "time_mode", "realtime", "realtime or lockstep",
                                  choices=("realtime", "lockstep"), read_only=True)
-        renderer = declare(self, "renderer", "auto", "PyBullet renderer; auto: TinyRenderer for images up to "
-                           "320x240 and above 1024x768, EGL between when it works here (the faster one)",
-                           choices=("auto", "tiny", "egl"), read_only=True)
+        renderer = declare(self, "renderer", "tiny", "PyBullet renderer: tiny (TinyRenderer, the faster one here "
+                           "at every size) or egl (the EGL plugin, on Mesa's llvmpipe without a GPU)",
+                           choices=RENDERERS, read_only=True)
         parallel_render = declare(self, "parallel_render", True, "TinyRenderer: render the right camera in a "
                                   "second process while this one renders the left (the same images, sooner)",
                                   read_only=True)

@@ -6,32 +6,21 @@ OpenCV convention used here (pixel (0, 0) is the centre of the top-left pixel) t
 shifted by (0, 1) px (TinyRenderer) or (0.5, 0.5) px (EGL). Checked against the centroids of rendered discs
 and the corners of rendered squares at 320x240 and 640x480 (within 0.03 px of their projections,
 tests/test_world.py). EGL misplaces the features of images larger than 1024 x 768 by up to 0.7 px
-(measured at 1088 x 816 and 1280 x 960), so ``auto`` renders those with TinyRenderer, and images of up to
-320 x 240 too: there TinyRenderer, its right camera in a second process, renders a pair 1.3-2.3x faster
-than EGL on Mesa's llvmpipe (docs/benchmarks.md, the simulator's table). The near plane sits
-at 5 cm: at 1 cm EGL's depth buffer merged a 0.1 mm thick mark with the face it lies on, 27 cm away.
+(measured at 1088 x 816 and 1280 x 960). TinyRenderer is the default: with the table's top painted
+(:class:`scara_driver_sim.world.SimWorld`) and its right camera in a second process it renders a pair 2.2x
+(640x480) to 3.5x (320x240) faster than EGL on Mesa's llvmpipe (docs/benchmarks.md, the simulator's
+table). The near plane sits at 5 cm: at 1 cm EGL's depth buffer merged a 0.1 mm thick mark with the face it
+lies on, 27 cm away.
 """
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 
 import numpy as np
 
 from scara_description.camera import PinholeCamera
 
 PIXEL_OFFSET = {"tiny": (0.0, 1.0), "egl": (0.5, 0.5)}
-EGL_LARGEST_IMAGE = (1024, 768)
-TINY_FASTER_PIXELS = 320 * 240
-"""Images of up to this many pixels are rendered faster by TinyRenderer (two processes) than by EGL."""
-
-
-def auto_renderer(camera: PinholeCamera, egl_works: Callable[[], bool]) -> str:
-    """The renderer ``auto`` picks for images of ``camera``'s size: TinyRenderer up to ``TINY_FASTER_PIXELS``
-    and above ``EGL_LARGEST_IMAGE``, EGL between when ``egl_works()`` (asked only then: it probes)."""
-    if camera.width * camera.height <= TINY_FASTER_PIXELS:
-        return "tiny"
-    fits = camera.width <= EGL_LARGEST_IMAGE[0] and camera.height <= EGL_LARGEST_IMAGE[1]
-    return "egl" if fits and egl_works() else "tiny"
 
 
 def opengl_view_matrix(world_to_camera_pose: np.ndarray) -> list[float]:
@@ -39,6 +28,29 @@ def opengl_view_matrix(world_to_camera_pose: np.ndarray) -> list[float]:
     gl_from_optical = np.diag([1.0, -1.0, -1.0, 1.0])
     view = gl_from_optical @ np.linalg.inv(world_to_camera_pose)
     return view.T.reshape(-1).tolist()
+
+
+def camera_pose_from_view(view_matrix: Sequence[float]) -> np.ndarray:
+    """The world pose (4x4) of the optical frame a PyBullet view matrix looks from: the inverse of
+    :func:`opengl_view_matrix`."""
+    view = np.array(view_matrix, dtype=float).reshape(4, 4).T
+    return np.linalg.inv(np.diag([1.0, -1.0, -1.0, 1.0]) @ view)
+
+
+def sees_only_rectangle(camera: PinholeCamera, pose: np.ndarray, x_range: tuple[float, float],
+                        y_range: tuple[float, float], height: float) -> bool:
+    """Whether the ray of every pixel of ``camera`` at ``pose`` meets the plane z = ``height``, ahead of the
+    camera, inside ``x_range`` x ``y_range``: the rays through the image's four outer corners do (on a plane,
+    the footprint of a pinhole's rays is the convex hull of the corners' footprints)."""
+    corners = np.array([[-0.5, -0.5, 1.0], [camera.width - 0.5, -0.5, 1.0], [-0.5, camera.height - 0.5, 1.0],
+                        [camera.width - 0.5, camera.height - 0.5, 1.0]])
+    rays = np.linalg.solve(camera.matrix, corners.T).T @ pose[:3, :3].T
+    above = pose[2, 3] - height
+    if above <= 0.0 or (rays[:, 2] >= 0.0).any():
+        return False
+    footprint = pose[:3, 3] + rays * (-above / rays[:, 2])[:, None]
+    return bool(((footprint[:, 0] > x_range[0]) & (footprint[:, 0] < x_range[1]) &
+                 (footprint[:, 1] > y_range[0]) & (footprint[:, 1] < y_range[1])).all())
 
 
 def opengl_projection_matrix(camera: PinholeCamera, renderer: str, near: float = 0.05,

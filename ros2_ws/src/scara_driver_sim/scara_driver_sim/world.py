@@ -22,13 +22,14 @@ from scara_driver_sim.render_worker import RenderWorker, SceneState
 from scara_driver_sim.rendering import (
     LensDistortion,
     add_noise,
-    auto_renderer,
+    camera_pose_from_view,
     opengl_projection_matrix,
     opengl_view_matrix,
+    sees_only_rectangle,
 )
 from scara_driver_sim.scenario import PartTrajectory, Scenario
 
-RENDERERS = ("auto", "tiny", "egl")
+RENDERERS = ("tiny", "egl")
 PLATE_SIZE = 0.05
 PLATE_HEIGHT = 0.004
 MARK_HEIGHT = 0.0001
@@ -46,6 +47,12 @@ FIXTURE_MARKER_ID = 1
 
 
 CYLINDER_SEGMENTS = 128
+TABLE_CENTRE = (0.2, 0.1, -0.01)
+TABLE_HALF_EXTENTS = (0.6, 0.6, 0.01)
+TABLE_RGBA = (0.55, 0.55, 0.52, 1.0)
+TABLE_TOP_MARGIN = 0.005
+"""How far inside the table top's edge a view's footprint must stay for the table's colour to be painted."""
+TABLE_PARKED = (0.2, 0.1, -100.0)
 
 
 def write_cylinder_obj(path: Path, radius: float, length: float, segments: int = CYLINDER_SEGMENTS) -> Path:
@@ -135,7 +142,7 @@ def fixture_marker_pose(scenario: Scenario) -> np.ndarray:
 class SimWorld:
     """One PyBullet DIRECT client holding the scene of a scenario."""
 
-    def __init__(self, scenario: Scenario, renderer: str = "auto", physics_rate: float = 240.0,
+    def __init__(self, scenario: Scenario, renderer: str = "tiny", physics_rate: float = 240.0,
                  kinematics: ScaraKinematics | None = None, parallel_render: bool = False) -> None:
         """``parallel_render``: with TinyRenderer, the right camera is rendered by a second process
         (:mod:`render_worker`) while this one renders the left; the images are the same. EGL (Mesa's llvmpipe
@@ -149,8 +156,8 @@ class SimWorld:
         self.rig = spec.rig()
         self.camera = self.rig.camera
         self._render_camera = supersampled(self.camera, spec.supersampling)
-        self.renderer = auto_renderer(self._render_camera, egl_available) if renderer == "auto" else renderer
-        if self.renderer not in ("tiny", "egl"):
+        self.renderer = renderer
+        if self.renderer not in RENDERERS:
             raise IbvsInputError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
         self.physics_period = 1.0 / physics_rate
         self.client = pybullet.connect(pybullet.DIRECT)
@@ -184,14 +191,45 @@ class SimWorld:
     def _call(self, name: str, *args, **kwargs):
         return getattr(self._pb, name)(*args, physicsClientId=self.client, **kwargs)
 
-    def _box(self, half_extents, rgba, mass=0.0, position=(0, 0, 0), collide=True) -> int:
-        visual = self._call("createVisualShape", self._pb.GEOM_BOX, halfExtents=half_extents, rgbaColor=rgba)
+    def _box(self, half_extents, rgba, mass=0.0, position=(0, 0, 0), collide=True, visible=True) -> int:
+        """A box body; ``visible=False``: its visual shape is a speck far below (a body without one is drawn
+        from its collision shape)."""
+        visual = self._call("createVisualShape", self._pb.GEOM_BOX, halfExtents=half_extents, rgbaColor=rgba) \
+            if visible else self._call("createVisualShape", self._pb.GEOM_BOX, halfExtents=[1e-4] * 3,
+                                       rgbaColor=rgba, visualFramePosition=TABLE_PARKED)
         collision = self._call("createCollisionShape", self._pb.GEOM_BOX, halfExtents=half_extents) if collide else -1
         return self._call("createMultiBody", baseMass=mass, baseCollisionShapeIndex=collision,
                           baseVisualShapeIndex=visual, basePosition=position)
 
     def _build_table(self) -> None:
-        self._box([0.6, 0.6, 0.01], [0.55, 0.55, 0.52, 1.0], position=(0.2, 0.1, -0.01))
+        """The table: a box for the physics, and one to be seen. TinyRenderer spends three quarters of a frame
+        shading the table's top, which it lights evenly (one colour from every view); so when every pixel's
+        ray meets the top (nothing lies under it), the seen box is moved out of the way while the camera
+        renders, and the top's colour, taken from TinyRenderer at the start, put on the pixels left empty:
+        the same image (tests/test_world.py compares them), 4x sooner."""
+        self._box(TABLE_HALF_EXTENTS, TABLE_RGBA, position=TABLE_CENTRE, visible=False)
+        self._table_visual = self._box(TABLE_HALF_EXTENTS, TABLE_RGBA, position=TABLE_CENTRE, collide=False)
+        self._table_in_place = True
+        size = self._render_camera
+        self._table_top = np.broadcast_to(self._rendered_table_top_colour(), (size.height, size.width, 3)).copy() \
+            if self.renderer == "tiny" else None
+
+    def _rendered_table_top_colour(self) -> np.ndarray:
+        """TinyRenderer's colour of the table's top (RGB), from a small image of it looking down (built first:
+        nothing else is in the scene yet)."""
+        x, y, z = TABLE_CENTRE
+        view = self._call("computeViewMatrix", cameraEyePosition=[x, y, 0.3], cameraTargetPosition=[x, y, z],
+                          cameraUpVector=[1.0, 0.0, 0.0])
+        projection = self._call("computeProjectionMatrixFOV", fov=20.0, aspect=1.0, nearVal=0.05, farVal=3.0)
+        _, _, rgba, _, _ = self._call("getCameraImage", 8, 8, view, projection, renderer=self._pb.ER_TINY_RENDERER,
+                                      flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
+        return np.asarray(rgba, dtype=np.uint8).reshape(8, 8, 4)[4, 4, :3].copy()
+
+    def _place_table_visual(self, in_place: bool) -> None:
+        if in_place != self._table_in_place:
+            self._call("resetBasePositionAndOrientation", self._table_visual,
+                       TABLE_CENTRE if in_place else TABLE_PARKED, [0, 0, 0, 1])
+            self._table_in_place = in_place
 
     def _build_robot(self) -> None:
         self._urdf_dir = tempfile.TemporaryDirectory(prefix="scara_urdf_")
@@ -336,17 +374,33 @@ class SimWorld:
         pose = self.part_pose()
         return part_features(self.scenario.part).points @ pose[:3, :3].T + pose[:3, 3]
 
-    def render_view(self, view_matrix: list[float]) -> np.ndarray:
+    def _paints_table_top(self, view_matrix: list[float]) -> bool:
+        """Whether this view's table is painted (TinyRenderer, and every pixel's ray meets the table's top)."""
+        if self._table_top is None:
+            return False
+        x, y, z = TABLE_CENTRE
+        half_x, half_y, half_z = TABLE_HALF_EXTENTS
+        inset_x, inset_y = half_x - TABLE_TOP_MARGIN, half_y - TABLE_TOP_MARGIN
+        return sees_only_rectangle(self._render_camera, camera_pose_from_view(view_matrix), (x - inset_x, x + inset_x),
+                                   (y - inset_y, y + inset_y), z + half_z)
+
+    def render_view(self, view_matrix: list[float], table_by_renderer: bool = False) -> np.ndarray:
         """The ideal pinhole RGB image (HxWx3 uint8, no distortion, no noise) of one camera's view matrix; with
         ``camera.supersampling`` k > 1, each pixel the mean of k x k samples over its area, as a sensor's
-        pixel integrates the light that falls on it."""
+        pixel integrates the light that falls on it. ``table_by_renderer``: TinyRenderer draws the table's top
+        itself even where it could be painted (the slow reference, see :meth:`_build_table`)."""
         import cv2
 
         renderer = self._pb.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else self._pb.ER_TINY_RENDERER
         size = self._render_camera
-        _, _, rgba, _, _ = self._call("getCameraImage", size.width, size.height, view_matrix, self._projection,
-                                      renderer=renderer, flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
+        paint = not table_by_renderer and self._paints_table_top(view_matrix)
+        self._place_table_visual(not paint)
+        _, _, rgba, depth, _ = self._call("getCameraImage", size.width, size.height, view_matrix, self._projection,
+                                          renderer=renderer, flags=self._pb.ER_NO_SEGMENTATION_MASK, shadow=0)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(size.height, size.width, 4)[:, :, :3]
+        if paint:
+            empty = (np.asarray(depth).reshape(size.height, size.width) >= 1.0).astype(np.uint8)
+            rgb = cv2.copyTo(self._table_top, empty, np.ascontiguousarray(rgb))
         if size.width != self.camera.width:
             return cv2.resize(rgb, (self.camera.width, self.camera.height), interpolation=cv2.INTER_AREA)
         return np.ascontiguousarray(rgb)

@@ -10,7 +10,15 @@ from scara_description.kinematics import ScaraKinematics
 from scara_description.transforms import invert_transform
 from scara_description.urdf import TOOL_LENGTH
 from scara_driver_sim.scenario import CameraSpec, PathSpec, Scenario
-from scara_driver_sim.world import CENTRE_HOLE_RADIUS, HOLE_RADII, SimWorld, egl_available, part_features
+from scara_driver_sim.world import (
+    CENTRE_HOLE_RADIUS,
+    HOLE_RADII,
+    TABLE_CENTRE,
+    TABLE_HALF_EXTENTS,
+    SimWorld,
+    egl_available,
+    part_features,
+)
 
 RENDERERS = ["tiny"] + (["egl"] if egl_available() else [])
 ROUND = Scenario(name="round", part="round_part", part_start=(0.268, 0.223, 0.4))
@@ -203,6 +211,51 @@ def test_suction_grasps_the_part_only_within_reach_and_lifts_it():
         far.close()
 
 
+@pytest.mark.parametrize("part", ["aruco", "round_part"])
+def test_the_painted_table_top_gives_the_image_tinyrenderer_draws(part):
+    """Views looking down and tilted (painted), and views past the table's edge (drawn: the test checks that
+    the painting is not chosen there), at the start and after the robot has moved."""
+    from scipy.spatial.transform import Rotation
+
+    from scara_driver_sim.rendering import opengl_view_matrix
+
+    camera = CameraSpec(width=160, height=120, fx=155.5, fy=155.5, cx=80.0, cy=60.0)
+    world = SimWorld(dataclasses.replace(ROUND, part=part, camera=camera), renderer="tiny")
+    painted = 0
+    try:
+        for q in ([0.3, 0.5, 0.0, 0.4], [-0.4, 1.2, 0.05, -1.0], [3.0, 0.0, 0.0, 0.0]):
+            world._put_joints(q)
+            for tilt in (0.0, 10.0, 40.0, 80.0):
+                pose = world.camera_poses()[0].copy()
+                pose[:3, :3] = pose[:3, :3] @ Rotation.from_euler("x", tilt, degrees=True).as_matrix()
+                view = opengl_view_matrix(pose)
+                painted += world._paints_table_top(view)
+                np.testing.assert_array_equal(world.render_view(view),
+                                              world.render_view(view, table_by_renderer=True), err_msg=f"{q} {tilt}")
+        past_edge = np.diag([1.0, -1.0, -1.0, 1.0])  # looking down; the image's 160 px span 0.309 m of the table
+        past_edge[:3, 3] = (TABLE_CENTRE[0] - TABLE_HALF_EXTENTS[0] + 0.1543 - 0.01, 0.1, 0.3)  # 1 cm past its edge
+        view = opengl_view_matrix(past_edge)
+        assert not world._paints_table_top(view)
+        np.testing.assert_array_equal(world.render_view(view), world.render_view(view, table_by_renderer=True))
+    finally:
+        world.close()
+    assert 4 <= painted <= 8, painted
+
+
+def test_a_view_sees_only_the_rectangle_when_its_four_corners_land_inside_it():
+    from scara_driver_sim.rendering import sees_only_rectangle
+
+    camera = CameraSpec(width=100, height=80, fx=100.0, fy=100.0, cx=50.0, cy=40.0).rig().camera
+    down = np.diag([1.0, -1.0, -1.0, 1.0])  # optical z along -z of the world
+    down[:3, 3] = (0.0, 0.0, 1.0)  # 1 m above the plane z = 0: the footprint is 1.0 x 0.8 m
+    assert sees_only_rectangle(camera, down, (-0.51, 0.51), (-0.41, 0.41), 0.0)
+    assert not sees_only_rectangle(camera, down, (-0.49, 0.51), (-0.41, 0.41), 0.0)
+    assert not sees_only_rectangle(camera, down, (-0.51, 0.51), (-0.41, 0.41), 1.0), "the camera at the plane"
+    up = down.copy()
+    up[:3, :3] = np.eye(3)
+    assert not sees_only_rectangle(camera, up, (-9.0, 9.0), (-9.0, 9.0), 0.0), "looking away from the plane"
+
+
 def test_same_commands_give_bit_identical_runs():
     def run():
         world = SimWorld(dataclasses.replace(ROUND, camera=CameraSpec(width=160, height=120, fx=155.5, fy=155.5,
@@ -271,21 +324,3 @@ def test_a_render_worker_that_never_reports_ready_is_stopped_with_an_error(monke
     with pytest.raises(RuntimeError, match="did not report ready within 0.5 s"):
         render_worker.RenderWorker(ROUND, "tiny", ScaraKinematics())
     assert time.monotonic() - started < 10.0
-
-
-def test_auto_renders_small_and_very_large_images_with_tinyrenderer_and_probes_egl_only_between():
-    from scara_description.camera import PinholeCamera
-    from scara_driver_sim.rendering import auto_renderer
-
-    probes = []
-
-    def egl_works(answer):
-        return lambda: probes.append(answer) or answer
-
-    def sized(width, height):
-        return PinholeCamera(width / 2, width / 2, width / 2, height / 2, width, height)
-
-    assert auto_renderer(sized(320, 240), egl_works(True)) == "tiny" and probes == []
-    assert auto_renderer(sized(640, 480), egl_works(True)) == "egl" and probes == [True]
-    assert auto_renderer(sized(640, 480), egl_works(False)) == "tiny"
-    assert auto_renderer(sized(1280, 960), egl_works(True)) == "tiny" and len(probes) == 2
