@@ -208,6 +208,7 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
             overshoot = 100.0 * overshoot_fraction(errors) if len(errors) else None
         return {"success": settled is not None and report.get("joint_limit_violations") == 0, "settling_s": settled,
                 "settling_max_s": settled_max, "overshoot_pct": overshoot, "first_step_s": report.get("first_step_s"),
+                "real_time_factor": report.get("real_time_factor"),
                 "joint_limit_violations": report.get("joint_limit_violations")}
     tracking = tracking_figures(times, max_errors, mean_errors, 1.5) if times.size else None
     rms = None if tracking is None else tracking.tracking_rms_px
@@ -217,7 +218,8 @@ def figures(trial: Trial, report: dict, folder: Path) -> dict:
         truth = ground_truth_figures(series["t"], series["true_feature_pixels"], series["feature_pixels"],
                                      setpoint.left, setpoint.right, report.get("mode", "stereo"), convergence)
     return {"success": rms is not None and report.get("joint_limit_violations") == 0, "tracking_rms_px": rms,
-            **truth, "convergence_s": convergence, "joint_limit_violations": report.get("joint_limit_violations")}
+            **truth, "convergence_s": convergence, "real_time_factor": report.get("real_time_factor"),
+            "joint_limit_violations": report.get("joint_limit_violations")}
 
 
 def _stat(values: list) -> str:
@@ -240,7 +242,7 @@ def summary(trials: list[Trial]) -> dict:
             keys = [k for k in ("settling_s", "settling_max_s", "overshoot_pct", "first_step_s", "tracking_rms_px",
                                 "tracking_rms_true_px", "measurement_error_rms_px", "measurement_bias_px", "convergence_s",
                                 "grasp_s", "attempts", "misalignment_mm", "first_placement_mm", "placement_mm", "placement_deg",
-                                "placements", "cycle_s") if k in results[0]]
+                                "placements", "cycle_s", "real_time_factor") if k in results[0]]
             cell = {k: _stat([r.get(k) for r in results]) for k in keys}
             cell["successes"] = f"{sum(bool(r.get('success')) for r in results)}/{len(results)}"
             if "first_placement_mm" in results[0]:

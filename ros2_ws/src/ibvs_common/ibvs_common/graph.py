@@ -4,13 +4,14 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+
+from ibvs_common.node_runner import make_executor
 
 
 def wait_until(node: Node, condition: Callable[[], bool], timeout: float, spin_period: float = 0.05) -> bool:
     """Spin ``node`` (in its own context) until ``condition()`` holds or ``timeout`` seconds pass."""
-    executor = SingleThreadedExecutor(context=node.context)
+    executor = make_executor(node.context)
     executor.add_node(node)
     deadline = time.monotonic() + timeout
     try:

@@ -215,6 +215,7 @@ class Monitor:
         self.latencies: list[float] = []
         self.arrivals: dict[str, dict[tuple[int, int], float]] = {stage: {} for stage in STAGES}
         self.stage_reports: dict[str, dict[str, str]] = {}
+        self.real_time_factor: float | None = None
         self.features = 0
         self.depths: list[float] = []
         self.steps: list[tuple[float, float, float, float]] = []
@@ -325,6 +326,9 @@ class Monitor:
                       if "_age_ms_" in kv.key or "_processing_ms_" in kv.key or kv.key == "frames_unanswered"}
             if timing:
                 self.stage_reports[status.name] = timing
+            factor = next((kv.value for kv in status.values if kv.key == "real_time_factor"), None)
+            if factor is not None and status.name.startswith("scara_driver"):
+                self.real_time_factor = float(factor)
             if status.name.startswith("target_predictor"):
                 self.predictor_status.append({"t": f"{self.sim_time:.2f}", "message": status.message,
                                               **{kv.key: kv.value for kv in status.values}})
@@ -526,6 +530,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
     report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
+    report["real_time_factor"] = monitor.real_time_factor
     fixture = load_scenario(scenario).fixture
     if monitor.target_pose is not None:
         p = monitor.target_pose.pose.position
@@ -600,6 +605,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
     if monitor.latencies:
         report["latency_ms"] = latency_figures(monitor.latencies)
     report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
+    report["real_time_factor"] = monitor.real_time_factor
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 
