@@ -4,15 +4,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 
+from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 
-from ibvs_common.node_runner import make_executor
 
-
-def wait_until(node: Node, condition: Callable[[], bool], timeout: float, spin_period: float = 0.05) -> bool:
-    """Spin ``node`` (in its own context) until ``condition()`` holds or ``timeout`` seconds pass."""
-    executor = make_executor(node.context)
-    executor.add_node(node)
+def wait_until(node: Node, condition: Callable[[], bool], timeout: float, spin_period: float = 0.05,
+               executor: Executor | None = None) -> bool:
+    """Spin ``node`` (in its own context) until ``condition()`` holds or ``timeout`` seconds pass: with
+    ``executor``, one ``node`` is already added to (a long-running observer's: the nodes' ``EventsExecutor``
+    spins at a fraction of the CPU time rclpy's Python executor takes), else a ``SingleThreadedExecutor`` of
+    this call's own."""
+    own = executor is None
+    if own:
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
     deadline = time.monotonic() + timeout
     try:
         while not condition():
@@ -21,8 +26,9 @@ def wait_until(node: Node, condition: Callable[[], bool], timeout: float, spin_p
             executor.spin_once(timeout_sec=spin_period)
         return True
     finally:
-        executor.remove_node(node)
-        executor.shutdown()
+        if own:
+            executor.remove_node(node)
+            executor.shutdown()
 
 
 def node_names(node: Node) -> set[str]:
@@ -30,8 +36,8 @@ def node_names(node: Node) -> set[str]:
     return {(ns.rstrip("/") + "/" + name) for name, ns in node.get_node_names_and_namespaces()}
 
 
-def wait_for_nodes(node: Node, names: Iterable[str], timeout: float) -> set[str]:
+def wait_for_nodes(node: Node, names: Iterable[str], timeout: float, executor: Executor | None = None) -> set[str]:
     """Wait until every fully qualified node name is in the graph; returns the names still missing."""
     wanted = set(names)
-    wait_until(node, lambda: wanted <= node_names(node), timeout)
+    wait_until(node, lambda: wanted <= node_names(node), timeout, executor=executor)
     return wanted - node_names(node)

@@ -197,7 +197,7 @@ class Monitor:
     """What the runner observes of the running pipeline. With ``rectified_images`` false (a tracker on the raw
     pair) it leaves the rectified images alone: stereo_camera renders them only while someone subscribes."""
 
-    def __init__(self, node, rectified_images: bool = True) -> None:
+    def __init__(self, node, executor=None, rectified_images: bool = True) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped
         from rclpy.qos import qos_profile_sensor_data
@@ -205,6 +205,7 @@ class Monitor:
         from std_msgs.msg import String
 
         self.node = node
+        self.executor = executor
         self.status: list[tuple[float, str]] = []
         self.sim_time = 0.0
         self.positions: list[np.ndarray] = []
@@ -227,8 +228,8 @@ class Monitor:
         self.target_poses: dict[float, tuple[float, float, float]] = {}
         self.command_stamp: float | None = None
         node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, SERIES_DEPTH)
-        # before /ibvs/status: of the two ready at once, the executor takes the first made (the controller
-        # publishes a frame's command, then its status)
+        # before /ibvs/status: of the two ready at once, rclpy's Python executor takes the first made (the
+        # controller publishes a frame's command, then its status; the EventsExecutor takes them as they came)
         node.create_subscription(JointState, "/scara/joint_velocity_cmd", self._on_command, SERIES_DEPTH)
         node.create_subscription(String, "/ibvs/status", self._on_status, SERIES_DEPTH)
         node.create_subscription(JointState, "/joint_states", self._on_joints, SERIES_DEPTH)
@@ -240,6 +241,12 @@ class Monitor:
             node.create_subscription(Image, "/stereo/left/image_rect", lambda m: self._arrived("rectified", m),
                                      qos_profile_sensor_data)
         node.create_subscription(PointCloud2, "/target/prediction", lambda m: self._arrived("prediction", m), 10)
+
+    def wait(self, condition, timeout: float) -> bool:
+        """Spin the runner's node until ``condition()`` holds or ``timeout`` seconds pass."""
+        from ibvs_common.graph import wait_until
+
+        return wait_until(self.node, condition, timeout, executor=self.executor)
 
     def _on_status(self, msg) -> None:
         """A state change, timed by the stamp of the command just before it (the frame that made it), not by
@@ -443,16 +450,21 @@ def run_trial(args: argparse.Namespace) -> dict:
     with Pipeline(profile, env, output=log) as pipeline:
         from rclpy.signals import SignalHandlerOptions
 
+        from ibvs_common.node_runner import make_executor
+
         report["cpu_latency_in_force_us"] = cpu_latency_in_force()
 
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node("ibvs_pick_place")
+        executor = make_executor(node.context)
+        executor.add_node(node)
         try:
-            monitor = Monitor(node, rectified_images=args.tracker_input == "rectified")
+            monitor = Monitor(node, executor, rectified_images=args.tracker_input == "rectified")
             _run_task(args, node, monitor, pipeline, scenario, report)
         except RuntimeError as exc:
             report["error"] = str(exc)
         finally:
+            executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
         report["unclean_stops"] = pipeline.stop()
@@ -466,16 +478,16 @@ def run_trial(args: argparse.Namespace) -> dict:
 def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path,
               report: dict) -> None:
     """Enable the servo, watch the task to its end, fill in the report (RuntimeError if it cannot start)."""
-    from ibvs_common.graph import wait_for_nodes, wait_until
+    from ibvs_common.graph import wait_for_nodes
 
-    missing = wait_for_nodes(node, pipeline.node_names, 60.0)
+    missing = wait_for_nodes(node, pipeline.node_names, 60.0, executor=monitor.executor)
     if missing:
         raise RuntimeError(f"nodes not in the graph: {sorted(missing)}")
-    if not wait_until(node, lambda: (monitor.features > 2 and monitor.positions) or bool(pipeline.dead()), 120.0):
+    if not monitor.wait(lambda: (monitor.features > 2 and monitor.positions) or bool(pipeline.dead()), 120.0):
         raise RuntimeError("no features from the tracker, or no joint states from the driver")
     from std_srvs.srv import SetBool, Trigger
 
-    if not wait_until(node, lambda: predictor_ready(monitor), 60.0):
+    if not monitor.wait(lambda: predictor_ready(monitor), 60.0):
         raise RuntimeError("the target predictor has not taken in the first frame")
     if reproducible(args):
         name, request = "/sim/start", Trigger.Request()
@@ -483,14 +495,14 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
     else:
         name, request = "/ibvs/enable", SetBool.Request(data=True)
         client = node.create_client(SetBool, name)
-    if not wait_until(node, client.service_is_ready, 60.0):
+    if not monitor.wait(client.service_is_ready, 60.0):
         raise RuntimeError(f"the {name} service did not appear")
     future = client.call_async(request)
-    if not wait_until(node, future.done, 30.0) or not future.result().success:
+    if not monitor.wait(future.done, 30.0) or not future.result().success:
         raise RuntimeError(f"{name} refused: {future.result().message if future.done() else 'no answer'}")
     if reproducible(args):
         enabled = lambda: monitor.time_of("SERVOING") is not None or monitor.time_of("LOST") is not None
-        if not wait_until(node, lambda: enabled() or bool(pipeline.dead()), 120.0):
+        if not monitor.wait(lambda: enabled() or bool(pipeline.dead()), 120.0):
             raise RuntimeError(f"the controller did not enable itself at {ENABLE_AT_S} s")
         enabled_at = ENABLE_AT_S
     else:
@@ -500,9 +512,9 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         return
     done = lambda: (monitor.state.startswith("IDLE:done") or monitor.state.startswith("FAULT") or
                     monitor.sim_time - enabled_at > args.timeout or bool(pipeline.dead()))
-    wait_until(node, done, args.wall_timeout)
+    monitor.wait(done, args.wall_timeout)
     settle = monitor.sim_time
-    wait_until(node, lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
+    monitor.wait(lambda: monitor.sim_time - settle > 0.5 or bool(pipeline.dead()), 60.0)
     converged_at, held_at, done_at = (monitor.time_of(s) for s in ("CONVERGED", "GRASP:lift", "IDLE:done"))
     gripped_at = monitor.last_time_of("GRASP:grip", before=held_at)
     report |= {"enabled_at_sim_s": enabled_at, "states": [s for _, s in monitor.status],
@@ -563,13 +575,11 @@ def predictor_ready(monitor: Monitor) -> bool:
 def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path, enabled_at: float,
            report: dict) -> None:
     """Servo on the part for ``--duration`` sim seconds; convergence and tracking figures into ``report``."""
-    from ibvs_common.graph import wait_until
-
     end = enabled_at + args.duration
-    wait_until(node, lambda: monitor.sim_time > end or monitor.state.startswith("FAULT")
+    monitor.wait(lambda: monitor.sim_time > end or monitor.state.startswith("FAULT")
                or bool(pipeline.dead()), args.wall_timeout)
     # the joint state past the end can come before the last steps (another publisher): wait for a step past it
-    wait_until(node, lambda: bool(monitor.steps) and monitor.steps[-1][0] >= end, STEP_GRACE_S)
+    monitor.wait(lambda: bool(monitor.steps) and monitor.steps[-1][0] >= end, STEP_GRACE_S)
     spec = load_scenario(scenario)
     window_end = spec.path.length / spec.path.speed if spec.path.type == "conveyor" and spec.path.speed > 0 \
         else float("inf")
