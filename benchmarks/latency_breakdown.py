@@ -87,6 +87,7 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
             "stages": {k: v for k, v in stages.items() if k != "frames"},
             "frames": frames, "dropped_frames": int(driver_report.get("frames_unanswered", -1)),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
+            "real_time_factor": report.get("real_time_factor"),
             "node_reports": report.get("stage_reports", {}), "success": report.get("success")}
 
 
@@ -118,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n{result['label']}: image -> command median {latency.get('median', float('nan')):.1f} ms, p99 "
               f"{latency.get('p99', float('nan')):.1f} ms (at the driver: {driver.get('median', float('nan')):.1f} / "
               f"{driver.get('p99', float('nan')):.1f} ms); frames {result['frames']}, dropped "
-              f"{result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px")
+              f"{result['dropped_frames']}, tracking RMS {result['tracking_rms_px']} px, real-time factor "
+              f"{result['real_time_factor']}")
         print(f"  {'stage':28s} {'median':>8s} {'p99':>8s} {'max':>8s} (ms)")
         for stage, figures in result["stages"].items():
             print(f"  {stage:28s} {figures['median']:8.2f} {figures['p99']:8.2f} {figures['max']:8.2f}")
