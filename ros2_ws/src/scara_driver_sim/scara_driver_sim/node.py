@@ -51,6 +51,9 @@ LOCKSTEP_RESEND_S = 0.25
 REST_VELOCITY = 1e-4
 LOOP_WINDOW = 1200
 """Frames over which the loop's image -> command latency is reported (40 s at 30 fps)."""
+MAX_CATCH_UP_S = 0.1
+"""Realtime: the most the simulation runs behind the wall clock and then makes up (faster than real time);
+a longer lag is dropped (sim time slips), so clients stamping with sim time never see it rush ahead."""
 LOOP_FORGET_S = 1.0
 """Sim seconds after which a frame whose command never came is forgotten and counted as unanswered."""
 
@@ -128,6 +131,7 @@ class ScaraDriverNode(DriverCommands, Node):
         self._frames = 0
         self._last_frame: list[tuple[object, object]] = []
         self._rtf = 0.0
+        self._time_slipped = 0.0
         self._rng = np.random.default_rng(self.scenario.seed)
         self._create_interfaces()
         self._diagnostics = DiagnosticsPublisher(self, "driver", hardware_id="pybullet")
@@ -280,6 +284,7 @@ class ScaraDriverNode(DriverCommands, Node):
         next_joint_state = self.world.time
         pending_frames: deque[float] = deque()
         wall_start, sim_start = time.monotonic(), self.world.time
+        loop_start = wall_start
         while self._running.is_set():
             self._serve_requests()
             now = self.world.time
@@ -302,7 +307,12 @@ class ScaraDriverNode(DriverCommands, Node):
                 next_joint_state += self.joint_state_period
             elapsed_wall = time.monotonic() - wall_start
             elapsed_sim = self.world.time - sim_start
-            self._rtf = elapsed_sim / elapsed_wall if elapsed_wall > 0 else 0.0
+            if self.time_mode == "realtime" and elapsed_wall - elapsed_sim > MAX_CATCH_UP_S:
+                wall_start += elapsed_wall - elapsed_sim - MAX_CATCH_UP_S
+                self._time_slipped += elapsed_wall - elapsed_sim - MAX_CATCH_UP_S
+                elapsed_wall = elapsed_sim + MAX_CATCH_UP_S
+            since_start = time.monotonic() - loop_start
+            self._rtf = elapsed_sim / since_start if since_start > 0 else 0.0
             if self.time_mode == "realtime" and elapsed_sim > elapsed_wall:
                 time.sleep(elapsed_sim - elapsed_wall)
 
@@ -430,7 +440,8 @@ class ScaraDriverNode(DriverCommands, Node):
         self._diagnostics.publish(level, message, {
             "backend": "pybullet", "time_mode": self.time_mode, "renderer": self.world.renderer,
             "scenario": self.scenario.name, "sim_time_s": f"{self.world.time:.3f}",
-            "real_time_factor": f"{self._rtf:.3f}", "frames": self._frames, "estop": self.gate.estopped,
+            "real_time_factor": f"{self._rtf:.3f}",
+            "sim_time_slipped_s": f"{self._time_slipped:.3f}", "frames": self._frames, "estop": self.gate.estopped,
             "commands_accepted": c.accepted, "commands_rejected": c.rejected, "last_rejection": c.last_rejection,
             "watchdog_trips": c.watchdog_trips, "velocity_clamps": c.velocity_clamps,
             "acceleration_violations": c.acceleration_violations, "out_of_order_commands": c.out_of_order,
