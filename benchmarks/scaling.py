@@ -23,6 +23,7 @@ import cv2
 import numpy as np
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
+from feature_tracker.preprocessing import DetectionImage
 from feature_tracker.region import RegionOfInterestDetector
 from feature_tracker.targets import make_target
 from ibvs_controller.kinematic_loop import ideal_features
@@ -91,8 +92,8 @@ def vision_and_control(width: int, height: int, repeats: int) -> dict:
 
     def frame():
         grey = rectifier.rectify(*(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) for image in (left, right)))
-        return match_and_triangulate(detectors[0].detect(grey[0]), detectors[1].detect(grey[1]), camera, baseline,
-                                     settings)[0]
+        return match_and_triangulate(detectors[0].detect(DetectionImage(grey[0])),
+                                     detectors[1].detect(DetectionImage(grey[1])), camera, baseline, settings)[0]
 
     features = frame()
     setpoint = SetPoint(features.left + 10.0, features.right + 10.0, features.points, "aruco")

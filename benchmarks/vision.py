@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
-from feature_tracker.preprocessing import preprocess
+from feature_tracker.preprocessing import DetectionImage, preprocess
 from feature_tracker.raw_points import PointRectifier
 from feature_tracker.region import RegionOfInterestDetector
 from feature_tracker.targets import make_target
@@ -103,7 +103,8 @@ def accuracy(part: str, depth: float, noise: float, frames: int) -> dict[str, di
     pixel, depth_errors, misses = [], [], 0
     for left, right in images:
         grey = [cv2.cvtColor(i, cv2.COLOR_RGB2GRAY) for i in (left, right)]
-        features, _ = match_and_triangulate(detectors[0].detect(grey[0]), detectors[1].detect(grey[1]),
+        features, _ = match_and_triangulate(detectors[0].detect(DetectionImage(grey[0])),
+                                            detectors[1].detect(DetectionImage(grey[1])),
                                             world.camera, world.rig.baseline, MatchingSettings(max_depth=2.0))
         misses += int((~features.valid).sum())
         pixel += list(np.linalg.norm(features.left[features.valid] - truth_px[features.valid], axis=1))
@@ -169,11 +170,11 @@ def frame_ms(part: str, frames: int) -> dict[str, dict[str, float]]:
 
     def now(left: np.ndarray, right: np.ndarray) -> int:
         grey = rectifier.rectify(cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right, cv2.COLOR_RGB2GRAY))
-        return int(match_and_triangulate(windows[0].detect(grey[0]), windows[1].detect(grey[1]), camera, baseline,
-                                         settings)[0].valid.sum())
+        found = [d.detect(DetectionImage(g)) for d, g in zip(windows, grey)]
+        return int(match_and_triangulate(*found, camera, baseline, settings)[0].valid.sum())
 
     def raw(left: np.ndarray, right: np.ndarray) -> int:
-        found = [points.rectify(d.detect(cv2.cvtColor(i, cv2.COLOR_RGB2GRAY))) for d, i in zip(raw_windows, (left, right))]
+        found = [points.rectify(d.detect(DetectionImage(i, "rgb8"))) for d, i in zip(raw_windows, (left, right))]
         return int(match_and_triangulate(*found, camera, baseline, settings)[0].valid.sum())
 
     samples: dict[str, list[float]] = {"before": [], "now": [], "raw": []}

@@ -10,6 +10,7 @@ searched in a window around the features it last held (:mod:`feature_tracker.reg
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections import Counter
 from collections.abc import Sequence
@@ -24,13 +25,13 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
-from feature_tracker.preprocessing import preprocess
-from feature_tracker.raw_points import point_rectifier
+from feature_tracker.preprocessing import DetectionImage
+from feature_tracker.raw_points import PointRectifier, point_rectifier
 from feature_tracker.region import RegionOfInterestDetector, RegionSettings
 from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_bgr, to_grey, to_image_msg
+from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_bgr, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
@@ -38,6 +39,7 @@ from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
+from scara_description.camera import PinholeCamera
 
 TRACK_CHOICES = ("part", "fixture")
 INPUT_CHOICES = ("rectified", "raw")
@@ -84,6 +86,7 @@ class FeatureTrackerNode(Node):
         self.use_windows = declare(self, "roi_search", True, "search a window around the last features (whole "
                                    "image when lost); false: every image whole", read_only=True)
         self._detectors = self._make_detectors()
+        self._geometry: tuple | None = None
         self.add_on_set_parameters_callback(self._on_parameters)
         self.denoise = declare(self, "wavelet_denoise", False, "2D DWT denoising before detection (paper)")
         self.sharpen = declare(self, "sharpen", 0.0, "unsharp-mask amount before detection (0 = off)",
@@ -135,10 +138,25 @@ class FeatureTrackerNode(Node):
         self._last_cloud = None
         return SetParametersResult(successful=True)
 
-    def _make_detectors(self) -> dict[str, RegionOfInterestDetector] | None:
-        """Fresh search windows for the current target (the first frame is searched whole)."""
-        return {side: RegionOfInterestDetector(self.target, self.region) for side in SIDES} if self.use_windows \
-            else None
+    def _make_detectors(self) -> dict[str, RegionOfInterestDetector]:
+        """Fresh search windows for the current target (the first frame is searched whole; every frame without
+        ``roi_search``)."""
+        region = self.region if self.use_windows else dataclasses.replace(self.region, full_search_every=1)
+        return {side: RegionOfInterestDetector(self.target, region) for side in SIDES}
+
+    def _pair_geometry(self, width: int, height: int) -> tuple[PinholeCamera, float, dict[str, PointRectifier]]:
+        """The rectified camera, the baseline and (raw input) each side's point rectifier, computed again only
+        when a camera_info changes."""
+        infos = [self._infos[side] for side in SIDES] + [self._raw_infos[side] for side in SIDES if self.raw_input]
+        key = (width, height, *(tuple(field) for info in infos for field in (info.k, info.d, info.r, info.p)),
+               *(info.width for info in infos), *(info.height for info in infos))
+        if self._geometry is None or self._geometry[0] != key:
+            camera, baseline = rectified_pair(self._infos["left"], self._infos["right"], width, height)
+            rectifiers = {side: point_rectifier(self._raw_infos[side].k, self._raw_infos[side].d,
+                                                self._infos[side].r, self._infos[side].p)
+                          for side in SIDES if self.raw_input}
+            self._geometry = key, (camera, baseline, rectifiers)
+        return self._geometry[1]
 
     def _on_pair(self, left_msg: Image, right_msg: Image) -> None:
         """Features of one rectified pair. A pair seen again (a lockstep resend: the stamp of the last one) gets
@@ -154,31 +172,25 @@ class FeatureTrackerNode(Node):
             return
         debug = self.publish_debug and self._debug_pub.get_subscription_count() > 0
         try:
-            images = [(from_image_msg(m), m.encoding) for m in (left_msg, right_msg)]
-            greys = [to_grey(image, encoding) for image, encoding in images]
-            colours = [to_bgr(image, encoding) if self.needs_colour or (debug and side == "left") else None
-                       for side, (image, encoding) in zip(SIDES, images)]
+            images = [DetectionImage(from_image_msg(m), m.encoding, self.denoise, self.sharpen, self.needs_colour)
+                      for m in (left_msg, right_msg)]
         except ImageConversionError as exc:
             self._stats["bad_image"] += 1
             self.get_logger().warn(f"pair dropped: {exc}", throttle_duration_sec=2.0)
             return
-        if greys[0].shape != greys[1].shape:
+        if images[0].shape != images[1].shape:
             self._stats["size_mismatch"] += 1
             return
-        left_info, right_info = self._infos["left"], self._infos["right"]
+        height, width = images[0].shape
         try:
-            camera, baseline = rectified_pair(left_info, right_info, greys[0].shape[1], greys[0].shape[0])
+            camera, baseline, rectifiers = self._pair_geometry(width, height)
         except IbvsInputError:
             self._stats["no_baseline_in_camera_info"] += 1
             return
-        detectors = self._detectors or {side: self.target for side in SIDES}
-        detected = [detectors[side].detect(preprocess(grey, self.denoise, self.sharpen), bgr)
-                    for side, grey, bgr in zip(SIDES, greys, colours)]
-        if self._detectors:
-            self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
-        left_px, right_px = detected if not self.raw_input else (
-            point_rectifier(self._raw_infos[side].k, self._raw_infos[side].d, self._infos[side].r,
-                            self._infos[side].p).rectify(pixels) for side, pixels in zip(SIDES, detected))
+        detected = [self._detectors[side].detect(image) for side, image in zip(SIDES, images)]
+        self._stats.update(f"{d.last_search}_searches" for d in self._detectors.values())
+        left_px, right_px = (rectifiers[side].rectify(pixels) for side, pixels in zip(SIDES, detected)) \
+            if self.raw_input else detected
         features, reasons = match_and_triangulate(left_px, right_px, camera, baseline, self.matching)
         self._last_cloud = to_cloud(features, left_msg.header)
         self._cloud_pub.publish(self._last_cloud)
@@ -187,8 +199,9 @@ class FeatureTrackerNode(Node):
         self._stats["frames"] += 1
         self._stats["features_matched"] += int(features.valid.sum())
         if debug:
-            self._debug_pub.publish(to_image_msg(self._overlay(colours[0], features, detected[0]), "rgb8",
-                                                 left_msg.header))
+            left = images[0]
+            self._debug_pub.publish(to_image_msg(self._overlay(to_bgr(left.image, left.encoding), features, detected[0]),
+                                                 "rgb8", left_msg.header))
 
     def _overlay(self, bgr: np.ndarray, features, detected: np.ndarray) -> np.ndarray:
         canvas = bgr.copy()

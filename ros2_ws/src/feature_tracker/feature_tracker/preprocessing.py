@@ -1,9 +1,15 @@
-"""Image preprocessing from the paper: 2D discrete wavelet denoising and edge/corner sharpening."""
+"""What the detectors are given: an image's greyscale (and BGR for colour targets), converted over the region
+searched only, with the paper's optional preprocessing (2D discrete wavelet denoising, edge/corner sharpening)."""
 from __future__ import annotations
 
 import cv2
 import numpy as np
 import pywt
+
+from ibvs_common.image_conversion import check_grey_convertible, to_bgr, to_grey
+
+Window = tuple[int, int, int, int]
+"""``(u0, v0, u1, v1)``: columns u0..u1-1 and rows v0..v1-1 of an image."""
 
 
 def wavelet_denoise(grey: np.ndarray, wavelet: str = "db2", levels: int = 2) -> np.ndarray:
@@ -32,3 +38,51 @@ def preprocess(grey: np.ndarray, denoise: bool, sharpen_amount: float) -> np.nda
     if sharpen_amount > 0.0:
         grey = sharpen(grey, sharpen_amount)
     return grey
+
+
+class DetectionImage:
+    """One camera image as a detector takes it: the greyscale (preprocessed) and, for a colour target
+    (``colour``), the BGR image, of the whole image or of a window, made when asked for.
+
+    Without preprocessing a window's greyscale is converted from the window alone: converting a whole
+    640x480 rgb8 image was 0.14-0.33 ms, a search window's 0.03 ms. With preprocessing the whole image is
+    converted and preprocessed once and windows are cut from it (the wavelet threshold is the whole image's).
+    """
+
+    def __init__(self, image: np.ndarray, encoding: str = "mono8", denoise: bool = False,
+                 sharpen_amount: float = 0.0, colour: bool = False) -> None:
+        check_grey_convertible(encoding)
+        self.image, self.encoding, self.colour = image, encoding, colour
+        self.denoise, self.sharpen_amount = denoise, sharpen_amount
+        self._whole_grey: np.ndarray | None = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(height, width)``."""
+        return self.image.shape[:2]
+
+    @property
+    def preprocessed(self) -> bool:
+        """Whether the greyscale is denoised or sharpened."""
+        return self.denoise or self.sharpen_amount > 0.0
+
+    def grey(self, window: Window | None = None) -> np.ndarray:
+        """The greyscale of ``window`` (``None``: the whole image)."""
+        if window is not None and not self.preprocessed:
+            u0, v0, u1, v1 = window
+            return to_grey(self.image[v0:v1, u0:u1], self.encoding)
+        if self._whole_grey is None:
+            self._whole_grey = preprocess(to_grey(self.image, self.encoding), self.denoise, self.sharpen_amount)
+        if window is None:
+            return self._whole_grey
+        u0, v0, u1, v1 = window
+        return self._whole_grey[v0:v1, u0:u1]
+
+    def bgr(self, window: Window | None = None) -> np.ndarray | None:
+        """The BGR image of ``window`` (``None``: the whole image) for a colour target, else ``None``."""
+        if not self.colour:
+            return None
+        if window is None:
+            return to_bgr(self.image, self.encoding)
+        u0, v0, u1, v1 = window
+        return to_bgr(self.image[v0:v1, u0:u1], self.encoding)

@@ -6,7 +6,7 @@ neighbourhoods much smaller than the window). The window is the last features' b
 ``max(margin_px, margin_fraction * its larger side)`` on every side (the larger term keeps the part's rim
 and the marker's quiet zone inside, and covers the image motion between frames). When the window gives
 no complete detection (the target moved out of it, a feature was lost), the same frame is searched whole;
-optionally the whole frame is also searched every ``full_search_every`` frames.
+optionally the whole frame is also searched every ``full_search_every`` frames (1: every frame, no windows).
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
+from feature_tracker.preprocessing import DetectionImage, Window
 from feature_tracker.targets import TargetConfigError
 
 
@@ -58,7 +59,7 @@ class RegionOfInterestDetector:
         """Forget the last detection (the next frame is searched whole)."""
         self._last = None
 
-    def window(self, shape: tuple[int, ...]) -> tuple[int, int, int, int] | None:
+    def window(self, shape: tuple[int, ...]) -> Window | None:
         """``(u0, v0, u1, v1)`` of the next search, ``None`` for the whole image."""
         s = self.settings
         due = s.full_search_every and self._frames_since_full + 1 >= s.full_search_every
@@ -73,18 +74,17 @@ class RegionOfInterestDetector:
             return None
         return u0, v0, u1, v1
 
-    def detect(self, grey: np.ndarray, bgr: np.ndarray | None = None) -> np.ndarray:
+    def detect(self, image: DetectionImage) -> np.ndarray:
         """The target's pixels (NaN rows for features not seen), from the window when it holds them all."""
-        window = self.window(grey.shape)
+        window = self.window(image.shape)
         if window is not None:
-            u0, v0, u1, v1 = window
-            pixels = self.target.detect(grey[v0:v1, u0:u1], None if bgr is None else bgr[v0:v1, u0:u1])
+            pixels = self.target.detect(image.grey(window), image.bgr(window))
             if np.isfinite(pixels).all():
                 self._frames_since_full += 1
-                self._last = pixels + np.array([u0, v0], dtype=float)
+                self._last = pixels + np.array(window[:2], dtype=float)
                 self.last_search = "window"
                 return self._last.copy()
-        pixels = self.target.detect(grey, bgr)
+        pixels = self.target.detect(image.grey(), image.bgr())
         self._frames_since_full = 0
         self._last = pixels.copy() if np.isfinite(pixels).all() else None
         self.last_search = "full"

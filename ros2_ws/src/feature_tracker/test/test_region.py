@@ -3,6 +3,7 @@ import cv2
 import numpy as np
 import pytest
 
+from feature_tracker.preprocessing import DetectionImage
 from feature_tracker.region import RegionOfInterestDetector, RegionSettings
 from feature_tracker.targets import TargetConfigError, make_target
 from scara_driver_sim.scenario import PathSpec, Scenario
@@ -31,7 +32,7 @@ def test_window_search_finds_the_features_of_a_whole_search(part):
     detector = RegionOfInterestDetector(make_target(part))
     searches = []
     for image in images:
-        found = detector.detect(image)
+        found = detector.detect(DetectionImage(image))
         searches.append(detector.last_search)
         np.testing.assert_allclose(found, target.detect(image), atol=0.02)
     assert searches == ["full"] + ["window"] * 4
@@ -42,8 +43,8 @@ def test_window_search_finds_the_features_of_a_whole_search(part):
 def test_a_target_that_left_the_window_is_found_by_a_whole_search_in_the_same_frame():
     images = rendered_sequence("aruco", 2, speed=0.3)
     detector = RegionOfInterestDetector(make_target("aruco"), RegionSettings(margin_px=4.0, margin_fraction=0.0))
-    detector.detect(images[0])
-    found = detector.detect(images[1])
+    detector.detect(DetectionImage(images[0]))
+    found = detector.detect(DetectionImage(images[1]))
     assert detector.last_search == "full"
     np.testing.assert_allclose(found, make_target("aruco").detect(images[1]), atol=1e-9)
 
@@ -51,11 +52,11 @@ def test_a_target_that_left_the_window_is_found_by_a_whole_search_in_the_same_fr
 def test_lost_target_gives_nan_and_the_next_frame_is_searched_whole():
     image = rendered_sequence("aruco", 1)[0]
     detector = RegionOfInterestDetector(make_target("aruco"))
-    detector.detect(image)
+    detector.detect(DetectionImage(image))
     assert detector.window(image.shape) is not None
-    assert np.isnan(detector.detect(np.full_like(image, 140))).all()
+    assert np.isnan(detector.detect(DetectionImage(np.full_like(image, 140)))).all()
     assert detector.window(image.shape) is None
-    assert np.isfinite(detector.detect(image)).all() and detector.last_search == "full"
+    assert np.isfinite(detector.detect(DetectionImage(image))).all() and detector.last_search == "full"
 
 
 def test_scheduled_whole_searches_and_window_clipped_to_the_image():
@@ -63,11 +64,11 @@ def test_scheduled_whole_searches_and_window_clipped_to_the_image():
     detector = RegionOfInterestDetector(make_target("aruco"), RegionSettings(full_search_every=3))
     kinds = []
     for _ in range(7):
-        detector.detect(image)
+        detector.detect(DetectionImage(image))
         kinds.append(detector.last_search)
     assert kinds == ["full", "window", "window", "full", "window", "window", "full"]
     wide = RegionOfInterestDetector(make_target("aruco"), RegionSettings(margin_px=5000.0))
-    wide.detect(image)
+    wide.detect(DetectionImage(image))
     assert wide.window(image.shape) is None, "a window as large as the image is a whole search"
     with pytest.raises(TargetConfigError):
         RegionSettings(margin_px=-1.0)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from feature_tracker.matching import MatchingSettings, match_and_triangulate
-from feature_tracker.preprocessing import sharpen, wavelet_denoise
+from feature_tracker.preprocessing import DetectionImage, sharpen, wavelet_denoise
 from feature_tracker.targets import (
     BlobTarget,
     RoundPartTarget,
@@ -14,6 +14,7 @@ from feature_tracker.targets import (
     make_target,
     refine_quad_corners,
 )
+from ibvs_common.image_conversion import ImageConversionError
 from scara_description.transforms import invert_transform
 from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld
@@ -118,6 +119,21 @@ def test_preprocessing_denoises_and_sharpens():
     edge = cv2.GaussianBlur(clean, (0, 0), 2.0)
     assert np.abs(np.diff(sharpen(edge, 1.0).astype(float), axis=1)).max() > np.abs(np.diff(edge.astype(float),
                                                                                            axis=1)).max()
+
+
+def test_a_detection_image_converts_the_window_asked_for_and_preprocesses_the_whole_image():
+    rgb = np.random.default_rng(1).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    window = (10, 5, 40, 30)
+    grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+    plain = DetectionImage(rgb, "rgb8")
+    np.testing.assert_array_equal(plain.grey(window), grey[5:30, 10:40])
+    np.testing.assert_array_equal(plain.grey(), grey)
+    assert plain.bgr(window) is None and plain.shape == (48, 64)
+    np.testing.assert_array_equal(DetectionImage(rgb, "rgb8", colour=True).bgr(window), rgb[5:30, 10:40, ::-1])
+    sharpened = DetectionImage(rgb, "rgb8", sharpen_amount=1.0)
+    np.testing.assert_array_equal(sharpened.grey(window), sharpen(grey, 1.0)[5:30, 10:40])
+    with pytest.raises(ImageConversionError):
+        DetectionImage(rgb, "yuv422")
 
 
 def _blob_stats(mask: np.ndarray) -> np.ndarray:

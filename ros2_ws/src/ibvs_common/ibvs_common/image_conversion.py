@@ -50,12 +50,21 @@ def from_image_msg(msg: Image) -> np.ndarray:
     return image
 
 
+GREY_CONVERSIONS = {"mono8": None, "rgb8": cv2.COLOR_RGB2GRAY, "bgr8": cv2.COLOR_BGR2GRAY}
+"""OpenCV's colour conversion to greyscale of each 8-bit encoding (``None``: already grey)."""
+
+
+def check_grey_convertible(encoding: str) -> None:
+    """Raise :class:`ImageConversionError` unless :func:`to_grey` takes images of ``encoding``."""
+    if encoding not in GREY_CONVERSIONS:
+        raise ImageConversionError(f"no greyscale of {encoding!r} images; one of {sorted(GREY_CONVERSIONS)}")
+
+
 def to_grey(image: np.ndarray, encoding: str) -> np.ndarray:
     """The greyscale of an 8-bit image of ``encoding`` (mono8 as it is)."""
-    conversions = {"mono8": None, "rgb8": cv2.COLOR_RGB2GRAY, "bgr8": cv2.COLOR_BGR2GRAY}
-    if encoding not in conversions:
-        raise ImageConversionError(f"no greyscale of {encoding!r} images; one of {sorted(conversions)}")
-    return image if conversions[encoding] is None else cv2.cvtColor(image, conversions[encoding])
+    check_grey_convertible(encoding)
+    code = GREY_CONVERSIONS[encoding]
+    return image if code is None else cv2.cvtColor(image, code)
 
 
 def to_bgr(image: np.ndarray, encoding: str) -> np.ndarray:
