@@ -2,9 +2,10 @@
 pipeline in separate processes against composed in one, each without and with the kernel's CPU latency request
 held at 0 us (``--cpu-latency-us 0``: idle cores poll instead of halting), interleaved in one run.
 
-The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, CA prediction) of
-``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps); the lockstep runs are the same trial at 640x480 for
-``--lockstep-duration`` sim seconds, for the image -> command latency without the realtime pacing. Figures:
+The realtime runs are ``ibvs_pick_place --task track`` at 320x240 (the circle, predicted by ``--estimator``: the
+paper's EKF by default) of ``--duration`` sim seconds (36 s: ~1,080 frames at 30 fps); the lockstep runs are the
+same trial at 640x480 for ``--lockstep-duration`` sim seconds, for the image -> command latency without the
+realtime pacing. Figures:
 
 - image -> command at the driver (wall time from the publication of a frame's images to the receipt of the
   command stamped with it, both in the driver: ``image_to_command_age_ms_*`` of its /diagnostics), the loop's
@@ -36,6 +37,7 @@ from ibvs_common.node_runner import EXECUTOR_VARIABLE
 from ibvs_common.ros_env import ros_environment
 from ibvs_core.files import write_atomically
 from ibvs_experiments.trial_metrics import json_ready
+from target_predictor.estimators import ESTIMATORS
 
 SPIN = "while True: pass"
 PLAN = [("lockstep_640", "idle", "separate", False), ("lockstep_640", "idle", "separate_raw", False),
@@ -66,7 +68,7 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
         ["--time-mode", "lockstep", "--duration", str(args.lockstep_duration)]
     try:
         subprocess.run([sys.executable, "-m", "ibvs_experiments.pick_and_place", "--task", "track", "--scenario",
-                        "circular", "--estimator", "ca", "--renderer", "tiny", *mode, "--out", str(out)] +
+                        "circular", "--estimator", args.estimator, "--renderer", "tiny", *mode, "--out", str(out)] +
                        LAYOUT_ARGUMENTS[layout] + ["--realtime-priority", str(priority)] +
                        ([] if cpu_latency is None else ["--cpu-latency-us", str(cpu_latency)]), env=env,
                        capture_output=True, text=True, timeout=900)
@@ -79,7 +81,7 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
     driver_report = report.get("stage_reports", {}).get("scara_driver: driver", {})
     frames = stages.get("frames", {})
     return {"label": label, "busy_core": busy, "layout": layout, "realtime": realtime, "sched_fifo": priority,
-            "executor": args.executor, "cpu_latency_us": cpu_latency,
+            "executor": args.executor, "estimator": args.estimator, "cpu_latency_us": cpu_latency,
             "cpu_latency_in_force_us": report.get("cpu_latency_in_force_us"),
             "image_to_command_ms": report.get("latency_ms", {}),
             "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in driver_report.items()
@@ -101,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--domain-id", type=int, default=77)
     parser.add_argument("--priority", type=int, default=10, help="SCHED_FIFO priority of the sched_fifo runs' nodes")
     parser.add_argument("--executor", choices=("events", "single"), default="events", help="the nodes' executor")
+    parser.add_argument("--estimator", choices=ESTIMATORS, default="ekf", help="the target predictor's estimator")
     parser.add_argument("--rounds", type=int, default=1, help="repeat the plan this many times, interleaved")
     parser.add_argument("--layout", action="append", choices=tuple(LAYOUT_ARGUMENTS),
                         help="run only the plan's entries of this layout (repeatable; default: all)")
