@@ -31,7 +31,7 @@ from feature_tracker.region import RegionOfInterestDetector, RegionSettings
 from feature_tracker.targets import TARGET_MODELS, ArucoTarget, BlobTarget, make_target
 from ibvs_common.diagnostics import DiagnosticsPublisher
 from ibvs_common.feature_cloud import to_cloud
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_bgr, to_image_msg
+from ibvs_common.image_conversion import from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
@@ -39,6 +39,7 @@ from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
 from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
+from ibvs_core.image_encoding import ImageConversionError, to_bgr
 from scara_description.camera import PinholeCamera
 
 TRACK_CHOICES = ("part", "fixture")

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pywt
 
-from ibvs_common.image_conversion import check_grey_convertible, to_bgr, to_grey
+from ibvs_core.image_encoding import check_grey_convertible, to_bgr, to_grey
 
 Window = tuple[int, int, int, int]
 """``(u0, v0, u1, v1)``: columns u0..u1-1 and rows v0..v1-1 of an image."""

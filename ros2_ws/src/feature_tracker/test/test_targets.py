@@ -14,7 +14,7 @@ from feature_tracker.targets import (
     make_target,
     refine_quad_corners,
 )
-from ibvs_common.image_conversion import ImageConversionError
+from ibvs_core.image_encoding import ImageConversionError
 from scara_description.transforms import invert_transform
 from scara_driver_sim.scenario import Scenario
 from scara_driver_sim.world import SimWorld

@@ -1,18 +1,14 @@
-"""sensor_msgs/Image <-> numpy, for the encodings the product uses (the project's own small cv_bridge)."""
+"""sensor_msgs/Image <-> numpy, for the encodings the product uses (the project's own small cv_bridge; the
+encodings' greyscale and BGR forms are :mod:`ibvs_core.image_encoding`)."""
 from __future__ import annotations
 
-import cv2
 import numpy as np
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
 
-from ibvs_core.errors import IbvsInputError
+from ibvs_core.image_encoding import ImageConversionError
 
 ENCODINGS = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1), "mono16": (np.uint16, 1)}
-
-
-class ImageConversionError(IbvsInputError):
-    """An Image message cannot be read (unknown encoding, size or step inconsistent with its data)."""
 
 
 def to_image_msg(array: np.ndarray, encoding: str, header: Header | None = None) -> Image:
@@ -48,28 +44,3 @@ def from_image_msg(msg: Image) -> np.ndarray:
     image = pixels.reshape(shape).astype(dtype, copy=False)
     image.flags.writeable = False
     return image
-
-
-GREY_CONVERSIONS = {"mono8": None, "rgb8": cv2.COLOR_RGB2GRAY, "bgr8": cv2.COLOR_BGR2GRAY}
-"""OpenCV's colour conversion to greyscale of each 8-bit encoding (``None``: already grey)."""
-
-
-def check_grey_convertible(encoding: str) -> None:
-    """Raise :class:`ImageConversionError` unless :func:`to_grey` takes images of ``encoding``."""
-    if encoding not in GREY_CONVERSIONS:
-        raise ImageConversionError(f"no greyscale of {encoding!r} images; one of {sorted(GREY_CONVERSIONS)}")
-
-
-def to_grey(image: np.ndarray, encoding: str) -> np.ndarray:
-    """The greyscale of an 8-bit image of ``encoding`` (mono8 as it is)."""
-    check_grey_convertible(encoding)
-    code = GREY_CONVERSIONS[encoding]
-    return image if code is None else cv2.cvtColor(image, code)
-
-
-def to_bgr(image: np.ndarray, encoding: str) -> np.ndarray:
-    """The BGR view of an 8-bit image of ``encoding`` (bgr8 as it is)."""
-    conversions = {"mono8": cv2.COLOR_GRAY2BGR, "rgb8": cv2.COLOR_RGB2BGR, "bgr8": None}
-    if encoding not in conversions:
-        raise ImageConversionError(f"no BGR view of {encoding!r} images; one of {sorted(conversions)}")
-    return image if conversions[encoding] is None else cv2.cvtColor(image, conversions[encoding])

@@ -11,7 +11,7 @@ SRC = Path(__file__).resolve().parents[2]
 ROS = ("rclpy", "rcl_interfaces", "builtin_interfaces", "rosgraph_msgs", "ament_index_python", "ibvs_common")
 CORES = [
     "ibvs_core/ibvs_core/errors.py", "ibvs_core/ibvs_core/validation.py", "ibvs_core/ibvs_core/files.py",
-    "ibvs_core/ibvs_core/features.py",
+    "ibvs_core/ibvs_core/features.py", "ibvs_core/ibvs_core/image_encoding.py",
     *[f"scara_description/scara_description/{name}.py" for name in
       ("kinematics", "camera", "stereo_rig", "triangulation", "transforms", "urdf")],
     *[f"ibvs_controller/ibvs_controller/{name}.py" for name in

@@ -26,12 +26,13 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from ibvs_common.diagnostics import DiagnosticsPublisher
-from ibvs_common.image_conversion import ImageConversionError, from_image_msg, to_grey, to_image_msg
+from ibvs_common.image_conversion import from_image_msg, to_image_msg
 from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
 from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
 from ibvs_common.synchronizer import ExactTimeSynchronizer
+from ibvs_core.image_encoding import ImageConversionError, to_grey
 from stereo_camera.calibration_io import (
     CalibrationError,
     CameraCalibration,
