@@ -33,6 +33,10 @@
 
 #define JOINTS SCARA_JOINTS
 #define CYCLES_PER_BYTE (16000000ULL * 10ULL / 115200ULL)
+/* AVR cycles run between two services of the host's line and the signals (1 ms at 16 MHz): when the simulation
+ * falls behind the wall clock it runs slice after slice without sleeping, and the host's bytes still reach the
+ * line every millisecond of AVR time instead of waiting until the simulation has caught up. */
+#define SLICE_CYCLES 16000ULL
 
 typedef struct {
     char port;
@@ -175,15 +179,19 @@ static void read_from_host(void)
         return;
     uint8_t buffer[256];
     ssize_t count;
-    while ((count = read(master, buffer, sizeof buffer)) > 0) {
+    for (;;) {
+        /* Only what the line's queue has room for: the rest waits in the pty, as in a real port's buffer. */
+        size_t room = (queue_tail + sizeof host_queue - queue_head - 1) % sizeof host_queue;
+        if (!stalled && room == 0)
+            return;
+        count = read(master, buffer, stalled || room > sizeof buffer ? sizeof buffer : room);
+        if (count <= 0)
+            return;
         if (stalled)
             continue;
         for (ssize_t i = 0; i < count; ++i) {
-            size_t next = (queue_head + 1) % sizeof host_queue;
-            if (next != queue_tail) {
-                host_queue[queue_head] = buffer[i];
-                queue_head = next;
-            }
+            host_queue[queue_head] = buffer[i];
+            queue_head = (queue_head + 1) % sizeof host_queue;
         }
     }
 }
@@ -307,7 +315,8 @@ int main(int argc, char **argv)
         }
         stalled = stall_after >= 0 && elapsed >= stall_after && elapsed < stall_after + stall_for;
         avr_cycle_count_t target = (avr_cycle_count_t)(elapsed * avr->frequency);
-        while (avr->cycle < target) {
+        avr_cycle_count_t slice_end = avr->cycle + SLICE_CYCLES < target ? avr->cycle + SLICE_CYCLES : target;
+        while (avr->cycle < slice_end) {
             int state = avr_run(avr);
             if (state == cpu_Done || state == cpu_Crashed) {
                 fprintf(stderr, "scara_firmware_sim: the AVR stopped (state %d)\n", state);
@@ -326,7 +335,8 @@ int main(int argc, char **argv)
                     (double)avr->cycle / avr->frequency / elapsed, bytes_to_host, bytes_from_host, xon,
                     (queue_head + sizeof host_queue - queue_tail) % sizeof host_queue);
         }
-        usleep(300);
+        if (avr->cycle >= target)
+            usleep(300);
     }
     double elapsed = wall() - started;
     printf("firmware sim: %.1f s, real-time factor %.3f, %lu bytes to the host (%lu corrupted, %lu dropped), "
