@@ -12,6 +12,14 @@ Window = tuple[int, int, int, int]
 """``(u0, v0, u1, v1)``: columns u0..u1-1 and rows v0..v1-1 of an image."""
 
 
+def crop(image: np.ndarray, window: Window | None) -> np.ndarray:
+    """The view of ``image`` inside ``window`` (``None``: the whole image)."""
+    if window is None:
+        return image
+    u0, v0, u1, v1 = window
+    return image[v0:v1, u0:u1]
+
+
 def wavelet_denoise(grey: np.ndarray, wavelet: str = "db2", levels: int = 2) -> np.ndarray:
     """Soft-threshold the detail coefficients of a 2D DWT (universal threshold, noise from the finest
     diagonal band's median absolute deviation) and reconstruct; same shape and dtype as the input."""
@@ -68,21 +76,12 @@ class DetectionImage:
 
     def grey(self, window: Window | None = None) -> np.ndarray:
         """The greyscale of ``window`` (``None``: the whole image)."""
-        if window is not None and not self.preprocessed:
-            u0, v0, u1, v1 = window
-            return to_grey(self.image[v0:v1, u0:u1], self.encoding)
+        if not self.preprocessed:
+            return to_grey(crop(self.image, window), self.encoding)
         if self._whole_grey is None:
             self._whole_grey = preprocess(to_grey(self.image, self.encoding), self.denoise, self.sharpen_amount)
-        if window is None:
-            return self._whole_grey
-        u0, v0, u1, v1 = window
-        return self._whole_grey[v0:v1, u0:u1]
+        return crop(self._whole_grey, window)
 
     def bgr(self, window: Window | None = None) -> np.ndarray | None:
         """The BGR image of ``window`` (``None``: the whole image) for a colour target, else ``None``."""
-        if not self.colour:
-            return None
-        if window is None:
-            return to_bgr(self.image, self.encoding)
-        u0, v0, u1, v1 = window
-        return to_bgr(self.image[v0:v1, u0:u1], self.encoding)
+        return to_bgr(crop(self.image, window), self.encoding) if self.colour else None
