@@ -37,6 +37,10 @@
  * falls behind the wall clock it runs slice after slice without sleeping, and the host's bytes still reach the
  * line every millisecond of AVR time instead of waiting until the simulation has caught up. */
 #define SLICE_CYCLES 16000ULL
+/* The most lag behind the wall clock the simulation makes up by running faster than real time (0.1 s at
+ * 16 MHz); beyond it the AVR's clock slips (as the PyBullet driver's realtime pacing does), so that after a
+ * stall the robot never runs the host's commands faster than real time for more than this. */
+#define MAX_LAG_CYCLES 1600000ULL
 
 typedef struct {
     char port;
@@ -65,6 +69,7 @@ static double corrupt_rate, drop_rate;
 static double unplug_after = -1, unplug_for = 1, stall_after = -1, stall_for = 1;
 static int stalled;
 static unsigned long bytes_to_host, bytes_from_host, corrupted, dropped;
+static double slipped_s;
 static uint8_t host_queue[4096];
 static size_t queue_head, queue_tail;
 
@@ -314,7 +319,11 @@ int main(int argc, char **argv)
             unplugged = 0;
         }
         stalled = stall_after >= 0 && elapsed >= stall_after && elapsed < stall_after + stall_for;
-        avr_cycle_count_t target = (avr_cycle_count_t)(elapsed * avr->frequency);
+        avr_cycle_count_t target = (avr_cycle_count_t)((elapsed - slipped_s) * avr->frequency);
+        if (target > avr->cycle + MAX_LAG_CYCLES) {
+            slipped_s += (double)(target - avr->cycle - MAX_LAG_CYCLES) / avr->frequency;
+            target = avr->cycle + MAX_LAG_CYCLES;
+        }
         avr_cycle_count_t slice_end = avr->cycle + SLICE_CYCLES < target ? avr->cycle + SLICE_CYCLES : target;
         while (avr->cycle < slice_end) {
             int state = avr_run(avr);
@@ -331,17 +340,18 @@ int main(int argc, char **argv)
         drive_inputs();
         if (getenv("SCARA_SIM_DEBUG") && elapsed - last_report > 2.0) {
             last_report = elapsed;
-            fprintf(stderr, "sim %.1f s: cycle/wall %.3f, to host %lu, from host %lu, xon %d, queued %zu\n", elapsed,
-                    (double)avr->cycle / avr->frequency / elapsed, bytes_to_host, bytes_from_host, xon,
+            fprintf(stderr, "sim %.1f s: cycle/wall %.3f, slipped %.3f s, to host %lu, from host %lu, xon %d, "
+                    "queued %zu\n", elapsed, (double)avr->cycle / avr->frequency / elapsed, slipped_s, bytes_to_host,
+                    bytes_from_host, xon,
                     (queue_head + sizeof host_queue - queue_tail) % sizeof host_queue);
         }
         if (avr->cycle >= target)
             usleep(300);
     }
     double elapsed = wall() - started;
-    printf("firmware sim: %.1f s, real-time factor %.3f, %lu bytes to the host (%lu corrupted, %lu dropped), "
-           "%lu from the host\n", elapsed, (double)avr->cycle / avr->frequency / elapsed, bytes_to_host, corrupted,
-           dropped, bytes_from_host);
+    printf("firmware sim: %.1f s, real-time factor %.3f, %.3f s slipped, %lu bytes to the host (%lu corrupted, "
+           "%lu dropped), %lu from the host\n", elapsed, (double)avr->cycle / avr->frequency / elapsed, slipped_s,
+           bytes_to_host, corrupted, dropped, bytes_from_host);
     unplug();
     return 0;
 }
