@@ -8,10 +8,12 @@ process, so images are the same as rendered by one process (tests/test_world.py 
 
 The worker is ``python -m scara_driver_sim.render_worker FD`` (a plain child process: no re-import of the
 parent's main module, whatever started it), talking over a socket pair; it ends when the socket closes (the
-world closed, or the parent died), and ignores SIGINT: a Ctrl-C (or a launcher's SIGINT to the process
-group) is its parent's to handle, which closes the socket when it stops. A worker that does not report ready
-within ``READY_TIMEOUT_S``, or does not answer a frame within ``FRAME_TIMEOUT_S``, is killed and the caller
-gets a ``RuntimeError`` naming it, instead of a driver that hangs without a word.
+world closed, or the parent died). A Ctrl-C (or a launcher's SIGINT to the process group) is its parent's to
+handle, which closes the socket when it stops: the worker runs in a process group of its own (so a group's
+SIGINT does not reach it even during its imports, which broke it with a traceback once) and ignores SIGINT.
+A worker that does not report ready within ``READY_TIMEOUT_S``, or does not answer a frame within
+``FRAME_TIMEOUT_S``, is killed and the caller gets a ``RuntimeError`` naming it, instead of a driver that
+hangs without a word.
 """
 from __future__ import annotations
 
@@ -67,7 +69,8 @@ class RenderWorker:
 
     def __init__(self, scenario: Scenario, renderer: str, kinematics: ScaraKinematics) -> None:
         ours, theirs = socket.socketpair()
-        self._process = subprocess.Popen([*WORKER_COMMAND, str(theirs.fileno())], pass_fds=(theirs.fileno(),))
+        self._process = subprocess.Popen([*WORKER_COMMAND, str(theirs.fileno())], pass_fds=(theirs.fileno(),),
+                                         process_group=0)
         theirs.close()
         self._connection = Connection(ours.detach())
         try:

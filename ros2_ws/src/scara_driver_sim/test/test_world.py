@@ -299,11 +299,13 @@ def test_the_right_camera_rendered_by_a_second_process_gives_the_same_images_and
 
 
 def test_the_render_worker_leaves_a_sigint_to_its_parent_and_ends_when_the_world_closes():
+    import os
     import signal
 
     world = SimWorld(ROUND, renderer="tiny", parallel_render=True)
     worker = world._render_worker._process
     try:
+        assert os.getpgid(worker.pid) != os.getpgid(0), "a SIGINT to the parent's process group passes it by"
         before = world.render()[1]
         worker.send_signal(signal.SIGINT)
         np.testing.assert_array_equal(world.render()[1], before)
