@@ -1,9 +1,11 @@
-"""Waiting on the ROS graph: nodes present, publishers and subscribers matched (never a fixed sleep)."""
+"""Waiting on the ROS graph: nodes present, publishers and subscribers matched, services answering (never a
+fixed sleep)."""
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable
 
+from rclpy.client import Client
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -41,3 +43,31 @@ def wait_for_nodes(node: Node, names: Iterable[str], timeout: float, executor: E
     wanted = set(names)
     wait_until(node, lambda: wanted <= node_names(node), timeout, executor=executor)
     return wanted - node_names(node)
+
+
+def call_service(node: Node, client: Client, request, timeout: float, resend_after: float | None = None,
+                 executor: Executor | None = None):
+    """Call ``client``'s service with ``request`` and spin ``node`` for the response: ``None`` when the service
+    does not appear or does not answer within ``timeout`` s. With ``resend_after`` (for an idempotent
+    request only) the request is sent again after each ``resend_after`` s without an answer, and the first
+    answer to any of them is taken: Fast DDS drops a response when the server has not matched the client's
+    response reader within 100 ms of answering (ros2/rmw_fastrtps#842, open for Jazzy), which this machine
+    hit once under load (a lockstep trial's ``/sim/start``)."""
+    deadline = time.monotonic() + timeout
+    if not wait_until(node, client.service_is_ready, timeout, executor=executor):
+        return None
+    futures = []
+    try:
+        while True:
+            futures.append(client.call_async(request))
+            left = max(deadline - time.monotonic(), 0.0)
+            answered = lambda: any(future.done() for future in futures)
+            if wait_until(node, answered, left if resend_after is None else min(resend_after, left),
+                          executor=executor):
+                return next(future for future in futures if future.done()).result()
+            if time.monotonic() >= deadline:
+                return None
+    finally:
+        for future in futures:
+            if not future.done():
+                client.remove_pending_request(future)

@@ -478,7 +478,7 @@ def run_trial(args: argparse.Namespace) -> dict:
 def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline, scenario: Path,
               report: dict) -> None:
     """Enable the servo, watch the task to its end, fill in the report (RuntimeError if it cannot start)."""
-    from ibvs_common.graph import wait_for_nodes
+    from ibvs_common.graph import call_service, wait_for_nodes
 
     missing = wait_for_nodes(node, pipeline.node_names, 60.0, executor=monitor.executor)
     if missing:
@@ -497,9 +497,11 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
         client = node.create_client(SetBool, name)
     if not monitor.wait(client.service_is_ready, 60.0):
         raise RuntimeError(f"the {name} service did not appear")
-    future = client.call_async(request)
-    if not monitor.wait(future.done, 30.0) or not future.result().success:
-        raise RuntimeError(f"{name} refused: {future.result().message if future.done() else 'no answer'}")
+    # sim/start is idempotent, so it is sent again if its answer is lost; an enable restarts the task: sent once
+    response = call_service(node, client, request, 30.0, resend_after=2.0 if reproducible(args) else None,
+                            executor=monitor.executor)
+    if response is None or not response.success:
+        raise RuntimeError(f"{name} refused: {'no answer' if response is None else response.message}")
     if reproducible(args):
         enabled = lambda: monitor.time_of("SERVOING") is not None or monitor.time_of("LOST") is not None
         if not monitor.wait(lambda: enabled() or bool(pipeline.dead()), 120.0):

@@ -139,14 +139,15 @@ class Inspector:
 
     def call(self, service_type, name: str, request, wait: float = 10.0):
         """Call a service and return its response (:class:`InspectError` when it does not answer)."""
+        from ibvs_common.graph import call_service
+
         client = self.node.create_client(service_type, name)
         if not client.wait_for_service(timeout_sec=wait):
             raise InspectError(f"service {name} not available")
-        future = client.call_async(request)
-        self.spin_for(wait, future.done)
-        if not future.done():
+        response = call_service(self.node, client, request, wait)
+        if response is None:
             raise InspectError(f"{name} did not answer")
-        return future.result()
+        return response
 
 
 def parameter_value(value: Any):

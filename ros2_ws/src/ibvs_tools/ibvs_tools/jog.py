@@ -94,19 +94,14 @@ class Jogger:
 
     def call(self, which: str) -> tuple[bool, str]:
         """``teach``, ``enable`` or ``disable``: the controller's answer."""
+        from ibvs_common.graph import call_service
+
         client = self._teach if which == "teach" else self._enable
         request = self._trigger.Request() if which == "teach" else self._set_bool.Request(data=which == "enable")
-        deadline = time.monotonic() + 10.0
-        while not client.service_is_ready() and time.monotonic() < deadline:
-            self.spin(0.05)
-        if not client.service_is_ready():
-            return False, f"{client.srv_name} is not available"
-        future = client.call_async(request)
-        while not future.done() and time.monotonic() < deadline + 10.0:
-            self.spin(0.02)
-        if not future.done():
-            return False, f"{client.srv_name} did not answer"
-        return bool(future.result().success), future.result().message
+        response = call_service(self.node, client, request, 20.0)
+        if response is None:
+            return False, f"{client.srv_name} is not available or did not answer"
+        return bool(response.success), response.message
 
     def move(self, step: MoveStep, speed: float, timeout: float = 60.0) -> None:
         """Drive one step to its target (closed loop on the joint states), then stop."""
