@@ -11,7 +11,9 @@
 #    pick of both parts over ten arrival phases (results/servo_targets/servo_targets.json; ~2 h: lockstep
 #    trials two at a time, then the realtime ones alone);
 # 6. the latency breakdown: separate processes vs composed, lockstep and realtime, idle and with one core busy
-#    (results/latency_breakdown.json).
+#    (results/latency_breakdown.json);
+# 7. the same loop against the tree of the day its latency targets were set (3be2603, 21.4 ms then), in one
+#    run (results/latency_against_commit.json).
 # Each step reports its own failures; the exit code is non-zero when any step failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,6 +39,8 @@ step fault_suite "$VENV/bin/ibvs_fault_suite" --short --out results/fault_suite
 step safety_trials "$VENV/bin/ibvs_safety_trials" --trials 100 --json results/safety_trials.json
 step servo_targets "$VENV/bin/python" benchmarks/servo_targets.py --out results/servo_targets
 step latency_breakdown "$VENV/bin/python" benchmarks/latency_breakdown.py --json results/latency_breakdown.json
+step latency_against_commit "$VENV/bin/python" benchmarks/latency_against_commit.py --commit 3be2603 \
+  --baseline-ms 21.4 --json results/latency_against_commit.json
 if [ ${#failed[@]} -gt 0 ]; then
   echo "benchmarks: failed steps: ${failed[*]}"
   exit 1
