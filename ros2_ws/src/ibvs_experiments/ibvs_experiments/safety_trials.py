@@ -11,7 +11,9 @@ Randomized per trial:
   puts some servo poses beyond the quill's stroke (so the limits must hold) and near the elbow's limit;
 - the start joints, near the servo pose but clipped into the joint limits;
 - the part's speed (0-3 cm/s on a line);
-- the gain (0.3-3 1/s, so the velocity limits are reached);
+- the law's gain: half the trials a constant gain of 0.3-3 1/s (the paper's law), half the adaptive gain
+  (ViSP's form, the shipped law) with ``gain_at_zero`` 4-12 1/s and ``gain_at_infinity`` 0.5-1 times it (the
+  shipped 8 and 6 1/s inside), so that the velocity and acceleration limits are reached;
 - the faults: a command drop-out of 0.3-1 s (a dead controller), a burst of NaN features, stale-stamped
   commands, and the target leaving the view (the servo sends zero, as the controller does when LOST).
 
@@ -78,6 +80,7 @@ class TrialResult:
     recovered: bool | None = None
     final_error_px: float | None = None
     reference_error_px: float | None = None
+    law: str = ""
     faults: list[str] = field(default_factory=list)
 
 
@@ -91,6 +94,21 @@ def random_scenario(rng: np.random.Generator) -> tuple[dict, float, bool]:
             "path": {"type": "linear", "speed": float(rng.uniform(0.005, 0.03)), "direction": float(rng.uniform(0, 6.28)),
                      "length": 0.04} if moving else {"type": "static"}}
     return data, float(rng.uniform(0.02, 0.16)), moving
+
+
+def random_law(rng: np.random.Generator) -> ServoSettings:
+    """The servo law of a trial: a constant gain of 0.3-3 1/s, or the adaptive gain about the shipped one."""
+    if rng.random() < 0.5:
+        return ServoSettings(adaptive_gain=False, gain=float(rng.uniform(0.3, 3.0)))
+    at_zero = float(rng.uniform(4.0, 12.0))
+    return ServoSettings(adaptive_gain=True, gain_at_zero=at_zero, gain_at_infinity=at_zero * float(rng.uniform(0.5, 1.0)))
+
+
+def law_name(settings: ServoSettings) -> str:
+    """``constant 1.23`` or ``adaptive 8.00/6.00`` (1/s)."""
+    if not settings.adaptive_gain:
+        return f"constant {settings.gain:.2f}"
+    return f"adaptive {settings.gain_at_zero:.2f}/{settings.gain_at_infinity:.2f}"
 
 
 def ground_truth_features(world, rig, camera, rng: np.random.Generator, noise_px: float) -> StereoFeatures:
@@ -130,7 +148,8 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
     path.write_text(yaml.safe_dump(data))
     scenario = load_scenario(path)
     result.recoverable = not moving and kinematics.within_limits(q_servo)
-    settings = ServoSettings(gain=float(rng.uniform(0.3, 3.0)))
+    settings = random_law(rng)
+    result.law = law_name(settings)
     gate = SafetyGate(JointLimits.from_kinematics(kinematics), watchdog_timeout=0.1, max_command_age=0.5)
     dropout = (rng.uniform(1.0, duration - 2.0), rng.uniform(0.3, 1.0)) if rng.random() < 0.6 else None
     nan_burst = (rng.uniform(0.5, duration - 1.0), 0.3) if rng.random() < 0.3 else None
@@ -200,6 +219,8 @@ def summarise(results: list[TrialResult], wall: float) -> dict:
             "watchdog_checks": sum(r.watchdog_checks for r in results),
             "watchdog_misses": sum(r.watchdog_misses for r in results),
             "crashes": sum(bool(r.crashed) for r in results),
+            "constant_gain_trials": sum(r.law.startswith("constant") for r in results),
+            "adaptive_gain_trials": sum(r.law.startswith("adaptive") for r in results),
             "recoverable_trials": sum(r.recoverable for r in results),
             "failed_recoveries": sum(r.recovered is False for r in results),
             "unreachable_parts_skipped": sum(any(f.startswith("unreachable") for f in r.faults) for r in results),

@@ -22,3 +22,18 @@ def test_the_trials_count_violations_when_the_gate_lets_everything_through(tmp_p
     assert all(not r.crashed for r in results), [r.crashed for r in results]
     errors = [r.final_error_px for r in results if r.final_error_px is not None]
     assert errors and np.isfinite(errors).all(), "the trials that servoed report a finite final error"
+
+
+def test_the_drawn_law_is_the_one_that_runs_a_constant_gain_or_the_adaptive_one_about_the_shipped_gain():
+    rng = np.random.default_rng(3)
+    laws = [safety_trials.random_law(rng) for _ in range(200)]
+    constant = [law for law in laws if not law.adaptive_gain]
+    adaptive = [law for law in laws if law.adaptive_gain]
+    assert 60 < len(constant) < 140 and len(adaptive) == 200 - len(constant)
+    for law in constant:
+        assert 0.3 <= law.gain <= 3.0 and law.gain_for(0.0) == law.gain_for(500.0) == law.gain
+    for law in adaptive:
+        assert 4.0 <= law.gain_for(0.0) <= 12.0
+        assert law.gain_at_infinity <= law.gain_for(500.0) <= law.gain_at_zero
+    assert min(law.gain_at_zero for law in adaptive) < 8.0 < max(law.gain_at_zero for law in adaptive)
+    assert safety_trials.law_name(constant[0]).startswith("constant ")
