@@ -21,8 +21,11 @@ Counted per physics step:
 - joint position violations (beyond a limit by more than 1e-3);
 - velocity violations (|q_dot| above its limit by more than 2 %).
 
-Counted per drop-out, 0.2 s after its start:
-- watchdog misses (a joint still moving faster than 0.02 rad/s or m/s).
+Counted per drop-out, once the robot should have stopped: the watchdog trips ``WATCHDOG_TIMEOUT_S`` after the
+last command, then the gate brakes every joint at its acceleration limit, so by the trip plus the longest
+``|q_dot| / a_max`` at the trip plus ``STOP_MARGIN_S`` (the motors' lag):
+- watchdog misses (a joint still moving faster than 0.02 rad/s or m/s then), and the time each drop-out took
+  to stop the robot (``stopped_after_s``, from its start).
 
 Counted per trial:
 - crashes (any exception other than a refused input);
@@ -60,7 +63,8 @@ from scara_driver_sim.scenario import SMALL_CAMERA
 
 POSITION_TOLERANCE = 1e-3
 VELOCITY_TOLERANCE = 1.02
-WATCHDOG_CHECK_S = 0.2
+WATCHDOG_TIMEOUT_S = 0.1
+STOP_MARGIN_S = 0.05
 STOPPED = 0.02
 RECOVERED_PX = 5.0
 RESUMED = 0.9
@@ -81,6 +85,7 @@ class TrialResult:
     final_error_px: float | None = None
     reference_error_px: float | None = None
     law: str = ""
+    stopped_after_s: float | None = None
     faults: list[str] = field(default_factory=list)
 
 
@@ -150,7 +155,7 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
     result.recoverable = not moving and kinematics.within_limits(q_servo)
     settings = random_law(rng)
     result.law = law_name(settings)
-    gate = SafetyGate(JointLimits.from_kinematics(kinematics), watchdog_timeout=0.1, max_command_age=0.5)
+    gate = SafetyGate(JointLimits.from_kinematics(kinematics), watchdog_timeout=WATCHDOG_TIMEOUT_S, max_command_age=0.5)
     dropout = (rng.uniform(1.0, duration - 2.0), rng.uniform(0.3, 1.0)) if rng.random() < 0.6 else None
     nan_burst = (rng.uniform(0.5, duration - 1.0), 0.3) if rng.random() < 0.3 else None
     stale = rng.random() < 0.2
@@ -162,7 +167,7 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
     try:
         camera, baseline, mount = world.camera, scenario.camera.baseline, world.rig.flange_to_left
         frame_period, dt = 1.0 / scenario.camera.fps, world.physics_period
-        next_frame, checked_dropout, last_error = 0.0, False, None
+        next_frame, checked_dropout, stop_deadline, last_error = 0.0, False, None, None
         fault_end = max([0.0] + [window[0] + window[1] for window in (dropout, nan_burst) if window is not None])
         while world.time < duration:
             t = world.time
@@ -196,10 +201,17 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
             result.position_violations += int(np.sum((q < kinematics.lower - POSITION_TOLERANCE) |
                                                      (q > kinematics.upper + POSITION_TOLERANCE)))
             result.velocity_violations += int(np.sum(np.abs(qdot) > kinematics.velocity_limits * VELOCITY_TOLERANCE))
-            if dropout is not None and not checked_dropout and t >= dropout[0] + min(WATCHDOG_CHECK_S, dropout[1]):
-                checked_dropout = True
-                result.watchdog_checks += 1
-                result.watchdog_misses += int(np.abs(qdot).max() > STOPPED and dropout[1] >= WATCHDOG_CHECK_S)
+            if dropout is not None and t >= dropout[0] + WATCHDOG_TIMEOUT_S:
+                moving = np.abs(qdot).max() > STOPPED
+                if result.stopped_after_s is None and not moving and t < dropout[0] + dropout[1]:
+                    result.stopped_after_s = t - dropout[0]
+                if stop_deadline is None:
+                    stop_deadline = t + float(np.max(np.abs(qdot) / kinematics.acceleration_limits)) + STOP_MARGIN_S
+                if not checked_dropout and t >= stop_deadline:
+                    checked_dropout = True
+                    if stop_deadline <= dropout[0] + dropout[1]:
+                        result.watchdog_checks += 1
+                        result.watchdog_misses += int(moving)
         result.final_error_px = last_error
         if result.recoverable:
             reference = result.reference_error_px if result.reference_error_px is not None else np.inf
@@ -218,6 +230,7 @@ def summarise(results: list[TrialResult], wall: float) -> dict:
             "velocity_violations": sum(r.velocity_violations for r in results),
             "watchdog_checks": sum(r.watchdog_checks for r in results),
             "watchdog_misses": sum(r.watchdog_misses for r in results),
+            "longest_stop_s": max((r.stopped_after_s for r in results if r.stopped_after_s is not None), default=None),
             "crashes": sum(bool(r.crashed) for r in results),
             "constant_gain_trials": sum(r.law.startswith("constant") for r in results),
             "adaptive_gain_trials": sum(r.law.startswith("adaptive") for r in results),

@@ -37,3 +37,15 @@ def test_the_drawn_law_is_the_one_that_runs_a_constant_gain_or_the_adaptive_one_
         assert law.gain_at_infinity <= law.gain_for(500.0) <= law.gain_at_zero
     assert min(law.gain_at_zero for law in adaptive) < 8.0 < max(law.gain_at_zero for law in adaptive)
     assert safety_trials.law_name(constant[0]).startswith("constant ")
+
+
+def test_a_watchdog_that_never_trips_is_counted_as_missed_and_a_working_one_stops_in_its_braking_time(tmp_path,
+                                                                                                     monkeypatch):
+    working = [safety_trials.run_trial(seed, 4.0, tmp_path) for seed in (100, 102)]
+    assert all(r.watchdog_checks == 1 and r.watchdog_misses == 0 for r in working)
+    assert all(r.stopped_after_s is not None and r.stopped_after_s < 0.5 for r in working)
+    gate_class = safety_trials.SafetyGate
+    monkeypatch.setattr(safety_trials, "SafetyGate", lambda limits, watchdog_timeout, max_command_age:
+                        gate_class(limits, watchdog_timeout=1e6, max_command_age=max_command_age))
+    broken = [safety_trials.run_trial(seed, 4.0, tmp_path) for seed in (100, 102)]
+    assert sum(r.watchdog_misses for r in broken) == 2 and all(r.stopped_after_s is None for r in broken)
