@@ -202,8 +202,8 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
                                                      (q > kinematics.upper + POSITION_TOLERANCE)))
             result.velocity_violations += int(np.sum(np.abs(qdot) > kinematics.velocity_limits * VELOCITY_TOLERANCE))
             if dropout is not None and t >= dropout[0] + WATCHDOG_TIMEOUT_S:
-                moving = np.abs(qdot).max() > STOPPED
-                if result.stopped_after_s is None and not moving and t < dropout[0] + dropout[1]:
+                robot_moving = np.abs(qdot).max() > STOPPED
+                if result.stopped_after_s is None and not robot_moving and t < dropout[0] + dropout[1]:
                     result.stopped_after_s = t - dropout[0]
                 if stop_deadline is None:
                     stop_deadline = t + float(np.max(np.abs(qdot) / kinematics.acceleration_limits)) + STOP_MARGIN_S
@@ -211,7 +211,7 @@ def run_trial(seed: int, duration: float, folder: Path) -> TrialResult:
                     checked_dropout = True
                     if stop_deadline <= dropout[0] + dropout[1]:
                         result.watchdog_checks += 1
-                        result.watchdog_misses += int(moving)
+                        result.watchdog_misses += int(robot_moving)
         result.final_error_px = last_error
         if result.recoverable:
             reference = result.reference_error_px if result.reference_error_px is not None else np.inf
