@@ -12,6 +12,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
+from ibvs_common.graph import call_service
 from ibvs_common.paths import package_share
 from ibvs_controller.setpoint import save_setpoint
 from ibvs_experiments.sim_setpoint import scenario_setpoint
@@ -31,11 +32,9 @@ def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_th
 
 
 def enable(probe, value):
-    client = probe.create_client(SetBool, "/ibvs/enable")
-    assert wait_until(probe, client.service_is_ready, 30.0)
-    future = client.call_async(SetBool.Request(data=value))
-    assert wait_until(probe, future.done, 10.0)
-    return future.result().success
+    response = call_service(probe, probe.create_client(SetBool, "/ibvs/enable"), SetBool.Request(data=value), 40.0)
+    assert response is not None
+    return response.success
 
 
 def small_static_setup(tmp_path):

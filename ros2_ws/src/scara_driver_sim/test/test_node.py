@@ -12,6 +12,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from ibvs_common.graph import call_service
 from ibvs_testing import node_process, wait_until
 from scara_description.kinematics import ScaraKinematics
 
@@ -80,11 +81,9 @@ class Driver:
         wait_until(self.probe, lambda: False, seconds)
 
     def call(self, service_type, name, request):
-        client = self.probe.create_client(service_type, name)
-        assert wait_until(self.probe, client.service_is_ready, 20.0), name
-        future = client.call_async(request)
-        assert wait_until(self.probe, future.done, 20.0), name
-        return future.result()
+        response = call_service(self.probe, self.probe.create_client(service_type, name), request, 40.0)
+        assert response is not None, name
+        return response
 
     def last_diagnostic(self):
         values = {kv.key: kv.value for kv in self.diagnostics[-1].status[0].values}

@@ -8,6 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from ibvs_common.graph import call_service
 from ibvs_common.processes import ManagedProcess
 from ibvs_testing import node_process, wait_until
 
@@ -78,10 +79,8 @@ def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(
             held = observer.position()
             wait_until(probe, lambda: False, 0.5)
             assert np.abs(observer.position() - held).max() < 1e-3, "the watchdog stops the robot"
-            client = probe.create_client(Trigger, "/scara/estop")
-            assert wait_until(probe, client.service_is_ready, 10.0)
-            future = client.call_async(Trigger.Request())
-            assert wait_until(probe, future.done, 10.0) and future.result().success
+            response = call_service(probe, probe.create_client(Trigger, "/scara/estop"), Trigger.Request(), 20.0)
+            assert response is not None and response.success
             before = observer.position()
             observer.command([0.3, 0.3, 0.0, 0.3], 0.6)
             assert np.abs(observer.position() - before).max() < 1e-3, "e-stop: no motion"

@@ -7,6 +7,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, JointState, PointCloud2
 
 from ibvs_common.feature_cloud import from_prediction_cloud, to_cloud
+from ibvs_common.graph import call_service
 from ibvs_core.features import StereoFeatures
 from ibvs_testing import node_process, wait_until
 from scara_description.kinematics import ScaraKinematics
@@ -41,12 +42,12 @@ def features_at(t, camera_pose):
 
 
 def set_parameter(probe, name, value):
-    client = probe.create_client(SetParameters, "/target_predictor/set_parameters")
-    assert wait_until(probe, client.service_is_ready, 20.0)
-    future = client.call_async(SetParameters.Request(parameters=[Parameter(
-        name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))]))
-    assert wait_until(probe, future.done, 10.0)
-    return future.result().results[0]
+    request = SetParameters.Request(parameters=[Parameter(
+        name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])
+    response = call_service(probe, probe.create_client(SetParameters, "/target_predictor/set_parameters"), request,
+                            30.0)
+    assert response is not None
+    return response.results[0]
 
 
 def test_predictor_publishes_target_velocity_and_switches_estimator_live(ros_env, probe):
