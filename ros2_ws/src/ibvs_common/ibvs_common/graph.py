@@ -51,17 +51,17 @@ def call_service(node: Node, client: Client, request, timeout: float, resend_aft
     does not appear or does not answer within ``timeout`` s. With ``resend_after`` (for an idempotent
     request only) the request is sent again after each ``resend_after`` s without an answer, and the first
     answer to any of them is taken: Fast DDS drops a response when the server has not matched the client's
-    response reader within 100 ms of answering (ros2/rmw_fastrtps#842, open for Jazzy), which this machine
-    hit once under load (a lockstep trial's ``/sim/start``)."""
+    response reader within 100 ms of answering (ros2/rmw_fastrtps#842, open for Jazzy), the likeliest cause of
+    the one lockstep trial here whose ``/sim/start`` went unanswered under load."""
     deadline = time.monotonic() + timeout
     if not wait_until(node, client.service_is_ready, timeout, executor=executor):
         return None
     futures = []
+    answered = lambda: any(future.done() for future in futures)
     try:
         while True:
             futures.append(client.call_async(request))
             left = max(deadline - time.monotonic(), 0.0)
-            answered = lambda: any(future.done() for future in futures)
             if wait_until(node, answered, left if resend_after is None else min(resend_after, left),
                           executor=executor):
                 return next(future for future in futures if future.done()).result()
