@@ -84,8 +84,7 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
             "executor": args.executor, "estimator": args.estimator, "cpu_latency_us": cpu_latency,
             "cpu_latency_in_force_us": report.get("cpu_latency_in_force_us"),
             "image_to_command_ms": report.get("latency_ms", {}),
-            "driver_image_to_command_ms": {k.rsplit("_", 1)[1]: float(v) for k, v in driver_report.items()
-                                           if k.startswith("image_to_command_age_ms_")},
+            "driver_image_to_command_ms": report.get("driver_image_to_command_ms", {}),
             "stages": {k: v for k, v in stages.items() if k != "frames"},
             "frames": frames, "dropped_frames": int(driver_report.get("frames_unanswered", -1)),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),

@@ -13,8 +13,9 @@ part, the point of its cycle at which the part arrives (``path.phase``). Groups 
   the IMM or ``--realtime-estimator``, the circle also without the latency compensation, to compare);
 - ``verged``: the figure-eight at 4 cm/s with a 5 deg verged rig (lockstep 640x480);
 - ``pick``: the pick and place of the part on the conveyor, circle, line, figure-eight and random walk,
-  ArUco and round part (lockstep 320x240, EKF or ``--pick-estimator``): success rate (ground truth: placed within 2 mm and 2 deg,
-  no joint limit), grasp time (enable -> part held) and the tool-to-part misalignment at the grip.
+  ArUco and round part (320x240, lockstep and realtime, EKF or ``--pick-estimator``): success rate (ground
+  truth: placed within 2 mm and 2 deg, no joint limit), grasp time (enable -> part held) and the tool-to-part
+  misalignment at the grip.
 
 Lockstep trials run ``--workers`` at a time (their figures do not depend on the load); realtime ones one at a
 time, after them (``--time-mode`` runs only one kind: the realtime ones want an otherwise idle machine).
@@ -23,7 +24,7 @@ Prints a table per group and writes ``OUT/servo_targets.json``.
     python benchmarks/servo_targets.py --out results/servo_targets [--seeds 5] [--pick-seeds 10] [--group pick]
         [--pick-scenario NAME ...] [--pick-estimator ekf|ca|...] [--predictor-param NAME:=VALUE ...]
         [--tracking-scenario NAME ...] [--tracking-estimator NAME ...] [--realtime-estimator NAME ...]
-        [--supersampling K]
+        [--supersampling K] [--realtime-priority P]
 """
 from __future__ import annotations
 
@@ -136,9 +137,16 @@ def plan(args: argparse.Namespace) -> list[Trial]:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else args.pick_estimator
+                pick = ["--small", "--estimator", estimator, "--timeout", "40", *tuned]
                 trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''})",
-                                    name, seed, ["--small", "--estimator", estimator, "--timeout", "40", *tuned]))
+                                    name, seed, pick))
+                trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''}) realtime",
+                                    name, seed, [*pick, "--time-mode", "realtime"], True))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
+    if args.realtime_priority:
+        for trial in (t for t in trials if t.realtime):
+            trial.label += f", SCHED_FIFO {args.realtime_priority}"
+            trial.arguments += ["--realtime-priority", str(args.realtime_priority)]
     return trials
 
 
@@ -281,6 +289,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="lockstep trials at a time")
     parser.add_argument("--time-mode", choices=("all", "lockstep", "realtime"), default="all",
                         help="only the lockstep or only the realtime trials of the groups")
+    parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
+                        help="the realtime trials' nodes run under SCHED_FIFO at priority P (1-99; needs CAP_SYS_NICE)")
     parser.add_argument("--domain-base", type=int, default=120)
     parser.add_argument("--domain-count", type=int, default=100,
                         help="ROS domain ids base .. base + count - 1, one per trial in turn (away from the tests' 1..101)")

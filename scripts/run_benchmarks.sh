@@ -8,8 +8,8 @@
 #    (results/table1/table1.md + figures; the longest step);
 # 4. the short fault suite (results/fault_suite/) and 100 randomized safety trials (results/safety_trials.json);
 # 5. the fast-servo targets: static convergence, tracking, the fast verged figure-eight and the moving-part
-#    pick of both parts over ten arrival phases (results/servo_targets/servo_targets.json; ~2 h: lockstep
-#    trials two at a time, then the realtime ones alone);
+#    pick of both parts over ten arrival phases, lockstep and realtime (results/servo_targets/servo_targets.json;
+#    ~3 h: lockstep trials two at a time, then the realtime ones alone);
 # 6. the latency breakdown: separate processes vs composed, lockstep and realtime, idle and with one core busy
 #    (results/latency_breakdown.json);
 # 7. the same loop against the tree of the day its latency targets were set (3be2603, 21.4 ms then), in one

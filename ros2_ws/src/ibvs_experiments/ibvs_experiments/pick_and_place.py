@@ -6,8 +6,9 @@ launcher's :class:`Pipeline`), enables the servo and watches the task: SERVOING 
 PLACE (approach, servo on the fixture's marker, descend, release) -> IDLE:done. Success: the part
 ends in the fixture within ``--tolerance-mm`` and ``--tolerance-deg`` (ground truth ``/sim/target_pose``)
 and no joint ever left its limits. Also measured: convergence time (sim s, from enable to CONVERGED),
-final feature error, and the image -> command latency across processes (wall time between the raw image
-and the command stamped with it, both received here). Exit code 0 on success.
+final feature error, and the image -> command latency across processes: the driver's own (wall time from
+its publication of a frame's images to its receipt of the command stamped with it) and this runner's (both
+received here; under ``--realtime-priority`` it waits behind the nodes and reads low). Exit code 0 on success.
 
 ``--task track`` servoes on the (moving) part for ``--duration`` sim seconds without grasping and reports
 convergence time and tracking error (:mod:`ibvs_experiments.trial_metrics`) against the proportional lag
@@ -388,6 +389,20 @@ def latency_figures(latencies: list[float]) -> dict:
             "samples": len(latencies)}
 
 
+def loop_timing(monitor: Monitor) -> dict:
+    """The loop's timing: the driver's own image -> command (``driver_image_to_command_ms``, measured inside the
+    loop's processes, valid under ``SCHED_FIFO`` too), this observer's (``latency_ms``, and per stage), the
+    nodes' reports and the simulator's real-time factor."""
+    driver = next((values for name, values in monitor.stage_reports.items() if name.startswith("scara_driver")), {})
+    timing = {"driver_image_to_command_ms": {key.rsplit("_", 1)[1]: float(value) for key, value in driver.items()
+                                             if key.startswith("image_to_command_age_ms_")},
+              "stage_latency_ms": monitor.stage_latencies(), "stage_reports": monitor.stage_reports,
+              "real_time_factor": monitor.real_time_factor}
+    if monitor.latencies:
+        timing["latency_ms"] = latency_figures(monitor.latencies)
+    return timing
+
+
 def yaw_of(pose) -> float:
     """Yaw (rad) of a PoseStamped's orientation."""
     q = pose.pose.orientation
@@ -541,10 +556,7 @@ def _run_task(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeli
                         "mean_point_error_px": steps[:, 2].round(3).tolist(),
                         "states": [[round(t - enabled_at, 4), s] for t, s in monitor.status]}
     report["joint_limit_violations"] = monitor.joint_limit_violations()
-    if monitor.latencies:
-        report["latency_ms"] = latency_figures(monitor.latencies)
-    report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
-    report["real_time_factor"] = monitor.real_time_factor
+    report |= loop_timing(monitor)
     fixture = load_scenario(scenario).fixture
     if monitor.target_pose is not None:
         p = monitor.target_pose.pose.position
@@ -614,10 +626,7 @@ def _track(args: argparse.Namespace, node, monitor: Monitor, pipeline: Pipeline,
                    "servoed_mean_point_error_px": steps[:, 2].round(3).tolist(),
                    "true_feature_pixels": true_pixels.round(3).tolist(),
                    **_step_series(monitor, selected, pixels, view.flange_to_rectified_left)}}
-    if monitor.latencies:
-        report["latency_ms"] = latency_figures(monitor.latencies)
-    report["stage_latency_ms"], report["stage_reports"] = monitor.stage_latencies(), monitor.stage_reports
-    report["real_time_factor"] = monitor.real_time_factor
+    report |= loop_timing(monitor)
     report["success"] = bool(figures.convergence_time_s is not None and report["joint_limit_violations"] == 0
                              and not pipeline.dead() and not monitor.state.startswith("FAULT"))
 
@@ -756,13 +765,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     write_atomically(Path(args.out) / "report.json", json.dumps(json_ready(report), indent=1))
     convergence = report.get("convergence_time_s")
-    latency = report.get("latency_ms", {})
     print(f"{report['mode']} IBVS {report['task']} ({report['scenario']}, {report['time_mode']}, "
           f"estimator {report['estimator']}): "
           f"{'SUCCESS' if report['success'] else 'FAILED'}" + (f" ({report['error']})" if "error" in report else ""))
     print(f"  states: {' -> '.join(report.get('states', []))}")
     if report["task"] == "track":
         print_track(report)
+        print_latency(report)
         print(f"  wall time {report['wall_time_s']:.1f} s; report {Path(args.out) / 'report.json'}")
         return 0 if report["success"] else 1
     print(f"  converged on the part in {convergence:.2f} s (sim), final error {report['final_error_px']:.3f} px; "
@@ -785,11 +794,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         if report.get("placements", 1) > 1:
             print(f"  placed {report['placements']} times: the check found the first placement "
                   f"{report['first_placement_error_mm']:.2f} mm off the fixture")
-    if latency:
-        print(f"  image -> command latency across processes: median {latency['median']:.1f} ms, "
-              f"p99 {latency['p99']:.1f} ms ({latency['samples']} frames)")
+    print_latency(report)
     print(f"  wall time {report['wall_time_s']:.1f} s; report {Path(args.out) / 'report.json'}")
     return 0 if report["success"] else 1
+
+
+def print_latency(report: dict) -> None:
+    """The loop's image -> command latency, as the driver and as this runner saw it."""
+    driver, seen = report.get("driver_image_to_command_ms", {}), report.get("latency_ms", {})
+    if driver:
+        print(f"  image -> command at the driver: median {driver['median']:.1f} ms, p99 {driver['p99']:.1f} ms")
+    if seen:
+        caveat = "; not valid under SCHED_FIFO, whose nodes it waits behind" if report.get("realtime_priority") \
+            else ""
+        print(f"  image -> command seen by this runner: median {seen['median']:.1f} ms, "
+              f"p99 {seen['p99']:.1f} ms ({seen['samples']} frames{caveat})")
 
 
 if __name__ == "__main__":

@@ -25,14 +25,14 @@ def _figure(value: object, fmt: str) -> str:
 def summary_rows(reports: Sequence[dict]) -> list[str]:
     """The Markdown table of the trials."""
     rows = ["| trial | outcome | converged (sim s) | final error (px) | part held (sim s) | misalignment at the "
-            "grip (mm) | placed within (mm / deg) | image → command latency median (ms) | joint-limit violations | "
+            "grip (mm) | placed within (mm / deg) | image → command at the driver, median (ms) | joint-limit violations | "
             "wall (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
     for report in reports:
         placement = (f"{report['placement_error_mm']:.2f} / {report['placement_yaw_error_deg']:.2f}"
                      if "placement_error_mm" in report else "n/a")
         if report.get("placements", 1) > 1:
             placement += f" at placement {report['placements']} (first {report['first_placement_error_mm']:.2f} mm off)"
-        latency = report.get("latency_ms", {}).get("median")
+        latency = report.get("driver_image_to_command_ms", {}).get("median")
         rows.append(f"| {report['mode']} {report['task']}, {report['scenario']}, estimator {report.get('estimator')} | "
                     f"{'SUCCESS' if report['success'] else 'FAILED'} ({report.get('final_state', '')}) | "
                     f"{_figure(report.get('convergence_time_s'), '.2f')} | {_figure(report.get('final_error_px'), '.3f')} | "

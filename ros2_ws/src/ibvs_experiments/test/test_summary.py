@@ -9,7 +9,8 @@ def report(success=True):
             "final_state": "IDLE:done" if success else "FAULT:bad input", "convergence_time_s": 7.3,
             "final_error_px": 0.894, "estimator": "ekf", "grasp_time_s": 2.43, "grasp_misalignment_mm": 0.28,
             "placement_error_mm": 0.43, "placement_yaw_error_deg": 0.1,
-            "latency_ms": {"median": 19.1}, "joint_limit_violations": 0, "wall_time_s": 63.0,
+            "driver_image_to_command_ms": {"median": 19.1}, "latency_ms": {"median": 16.2},
+            "joint_limit_violations": 0, "wall_time_s": 63.0,
             "series": {"t": [0.0, 0.1, 0.2, 5.0, 5.1], "max_point_error_px": [100.0, 50.0, 1.0, 10.0, 2.0],
                        "states": [[-0.5, "IDLE"], [0.0, "SERVOING"], [0.2, "CONVERGED"], [0.25, "GRASP:descend"]]}}
 
