@@ -137,11 +137,10 @@ def plan(args: argparse.Namespace) -> list[Trial]:
         for seed in pick_seeds:
             for name in args.pick_scenario or PICK_SCENARIOS:
                 estimator = "none" if name.startswith("static") else args.pick_estimator
+                label = f"{name} ({estimator}{' ' + settings if settings else ''})"
                 pick = ["--small", "--estimator", estimator, "--timeout", "40", *tuned]
-                trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''})",
-                                    name, seed, pick))
-                trials.append(Trial("pick", f"{name} ({estimator}{' ' + settings if settings else ''}) realtime",
-                                    name, seed, [*pick, "--time-mode", "realtime"], True))
+                trials.append(Trial("pick", label, name, seed, pick))
+                trials.append(Trial("pick", f"{label} realtime", name, seed, [*pick, "--time-mode", "realtime"], True))
         # seeds outermost: an interrupted run (--report-only) still covers every scenario
     if args.realtime_priority:
         for trial in (t for t in trials if t.realtime):
