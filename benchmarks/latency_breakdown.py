@@ -78,7 +78,6 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
             spinner.wait()
     report = json.loads((out / "report.json").read_text())
     stages = report.get("stage_latency_ms", {})
-    driver_report = report.get("stage_reports", {}).get("scara_driver: driver", {})
     frames = stages.get("frames", {})
     return {"label": label, "busy_core": busy, "layout": layout, "realtime": realtime, "sched_fifo": priority,
             "executor": args.executor, "estimator": args.estimator, "cpu_latency_us": cpu_latency,
@@ -86,7 +85,7 @@ def run(label: str, busy: bool, layout: str, realtime: bool, priority: int, cpu_
             "image_to_command_ms": report.get("latency_ms", {}),
             "driver_image_to_command_ms": report.get("driver_image_to_command_ms", {}),
             "stages": {k: v for k, v in stages.items() if k != "frames"},
-            "frames": frames, "dropped_frames": int(driver_report.get("frames_unanswered", -1)),
+            "frames": frames, "dropped_frames": report.get("driver_frames_unanswered", -1),
             "tracking_rms_px": report.get("tracking_rms_px"), "convergence_time_s": report.get("convergence_time_s"),
             "real_time_factor": report.get("real_time_factor"),
             "node_reports": report.get("stage_reports", {}), "success": report.get("success")}

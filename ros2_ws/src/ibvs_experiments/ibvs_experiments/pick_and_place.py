@@ -391,11 +391,13 @@ def latency_figures(latencies: list[float]) -> dict:
 
 def loop_timing(monitor: Monitor) -> dict:
     """The loop's timing: the driver's own image -> command (``driver_image_to_command_ms``, measured inside the
-    loop's processes, valid under ``SCHED_FIFO`` too), this observer's (``latency_ms``, and per stage), the
-    nodes' reports and the simulator's real-time factor."""
+    loop's processes, valid under ``SCHED_FIFO`` too) and the frames it got no command for
+    (``driver_frames_unanswered``, -1 without a driver report), this observer's (``latency_ms``, and per
+    stage), the nodes' reports and the simulator's real-time factor."""
     driver = next((values for name, values in monitor.stage_reports.items() if name.startswith("scara_driver")), {})
     timing = {"driver_image_to_command_ms": {key.rsplit("_", 1)[1]: float(value) for key, value in driver.items()
                                              if key.startswith("image_to_command_age_ms_")},
+              "driver_frames_unanswered": int(driver.get("frames_unanswered", -1)),
               "stage_latency_ms": monitor.stage_latencies(), "stage_reports": monitor.stage_reports,
               "real_time_factor": monitor.real_time_factor}
     if monitor.latencies:

@@ -32,9 +32,10 @@ def test_a_state_change_is_timed_by_its_frames_command_not_by_a_later_joint_stat
 def test_the_loop_timing_takes_the_drivers_own_image_to_command_from_its_diagnostics(probe):
     monitor = Monitor(probe)
     values = {"image_to_command_age_ms_median": "12.59", "image_to_command_age_ms_p99": "16.78",
-              "image_to_command_age_ms_max": "63.19", "frames_unanswered": "0", "real_time_factor": "0.91"}
+              "image_to_command_age_ms_max": "63.19", "frames_unanswered": "3", "real_time_factor": "0.91"}
     monitor._on_diagnostics(DiagnosticArray(status=[DiagnosticStatus(
         name="scara_driver: driver", values=[KeyValue(key=k, value=v) for k, v in values.items()])]))
     timing = loop_timing(monitor)
     assert timing["driver_image_to_command_ms"] == {"median": 12.59, "p99": 16.78, "max": 63.19}
+    assert timing["driver_frames_unanswered"] == 3
     assert timing["real_time_factor"] == 0.91 and "latency_ms" not in timing
