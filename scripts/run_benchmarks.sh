@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The full benchmark suite, from a fresh clone: set-up (idempotent), then the steps below. Several hours on 2
 # cores: Table 1 alone is ~200 trials of ~30-50 s.
-# 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators and the firmware
-#    link (JSON in results/);
+# 1. micro-benchmarks of the math core, the simulator, the vision front end, the estimators, the firmware
+#    link, the cost growth and the nodes' message intake (JSON in results/);
 # 2. the pick and place in stereo and in mono mode (results/pick_and_place_{stereo,mono}/);
 # 3. the paper's Table 1: seven cases x five scenarios x five seeds, and the parallel vs verged table
 #    (results/table1/table1.md + figures; the longest step);
@@ -32,6 +32,7 @@ step vision "$VENV/bin/python" benchmarks/vision.py --json results/vision.json -
 step estimators "$VENV/bin/python" benchmarks/estimators.py --json results/estimators.json
 step firmware_link "$VENV/bin/python" benchmarks/firmware_link.py --json results/firmware_link.json
 step scaling "$VENV/bin/python" benchmarks/scaling.py --json results/scaling.json
+step message_intake "$VENV/bin/python" benchmarks/message_intake.py --json results/message_intake.json
 step pick_place_stereo "$VENV/bin/ibvs_pick_place" --mode stereo --out results/pick_and_place_stereo
 step pick_place_mono "$VENV/bin/ibvs_pick_place" --mode mono --out results/pick_and_place_mono
 step table1 "$VENV/bin/ibvs_table1" --out results/table1

@@ -36,7 +36,7 @@ from ibvs_common.node_runner import run_node
 from ibvs_common.parameters import declare
 from ibvs_common.qos import LATEST_IMAGE
 from ibvs_common.stamps import StageLatency, age_s, stamp_to_seconds
-from ibvs_common.stereo_info import rectified_pair, subscribe_rectified_camera_info
+from ibvs_common.stereo_info import rectified_pair, subscribe_latest_camera_info, subscribe_rectified_camera_info
 from ibvs_common.synchronizer import ExactTimeSynchronizer
 from ibvs_core.errors import IbvsInputError
 from ibvs_core.image_encoding import ImageConversionError, to_bgr
@@ -107,16 +107,14 @@ class FeatureTrackerNode(Node):
                                  "rectified pair (stereo_camera's image_rect)", choices=INPUT_CHOICES,
                                  read_only=True) == "raw"
         self._infos = subscribe_rectified_camera_info(self)
-        self._raw_infos: dict[str, CameraInfo] = {}
+        self._raw_infos: dict[str, CameraInfo] = subscribe_latest_camera_info(self, "camera_info") \
+            if self.raw_input else {}
         self._sync = ExactTimeSynchronizer(SIDES, self._on_pair)
         self.needs_colour = isinstance(self.part_target, BlobTarget)
         stream = "image_raw" if self.raw_input else "image_rect_color" if self.needs_colour else "image_rect"
         for side in SIDES:
             self.create_subscription(Image, f"stereo/{side}/{stream}", lambda m, s=side: self._sync.add(s, m),
                                      LATEST_IMAGE)
-            if self.raw_input:
-                self.create_subscription(CameraInfo, f"stereo/{side}/camera_info",
-                                         lambda m, s=side: self._raw_infos.__setitem__(s, m), qos_profile_sensor_data)
         self._cloud_pub = self.create_publisher(PointCloud2, "features/stereo", 10)
         self._debug_pub = self.create_publisher(Image, "features/debug_image", qos_profile_sensor_data)
         self._diagnostics = DiagnosticsPublisher(self, "features")

@@ -4,12 +4,20 @@ A rectified pair (``/stereo/{left,right}/camera_info_rect``) is one pinhole came
 right camera ``baseline`` metres along x (``P_right[0, 3] = -fx * baseline``); ``R_left`` rotates the left
 camera's optical frame to the rectified one. Every node that reasons in the rectified frame reads the
 pair through :func:`rectified_pair` and the rig through :func:`declare_rig`, so they agree.
+
+A node that needs only the latest camera_info of a side (not the one of each image's stamp) keeps it with
+:func:`subscribe_latest_camera_info`, which converts a message into Python only when its content changes:
+camera_info comes with every frame and is the same frame after frame; its conversion costs ~0.3 ms a message in
+a slow hour of this machine, against ~0.1 ms taken serialized (``benchmarks/message_intake.py``).
 """
 from __future__ import annotations
+
+import struct
 
 import numpy as np
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo
 
 from ibvs_common.parameters import declare
@@ -18,14 +26,43 @@ from scara_description.camera import PinholeCamera
 from scara_description.stereo_rig import StereoRig, default_mount
 from scara_description.transforms import homogeneous
 
+CDR_LITTLE_ENDIAN = b"\x00\x01"
+_STAMP = struct.Struct("<iI")
+_STAMP_END = 4 + _STAMP.size
 
-def subscribe_rectified_camera_info(node: Node) -> dict[str, CameraInfo]:
-    """The latest ``/stereo/{left,right}/camera_info_rect`` by side, kept up to date by subscriptions."""
+
+class LatestCameraInfo:
+    """The latest CameraInfo of a serialized stream, in ``infos[side]``: a message whose bytes after its stamp
+    equal the last one's (the same calibration, frame_id and size) only moves the stored message's stamp; any
+    other (or one not in little-endian CDR) is converted again."""
+
+    def __init__(self, infos: dict[str, CameraInfo], side: str) -> None:
+        self._infos, self._side = infos, side
+        self._payload: bytes | None = None
+
+    def __call__(self, data: bytes) -> None:
+        payload = data[_STAMP_END:]
+        info = self._infos.get(self._side)
+        if info is not None and payload == self._payload and data[:2] == CDR_LITTLE_ENDIAN:
+            info.header.stamp.sec, info.header.stamp.nanosec = _STAMP.unpack_from(data, 4)
+            return
+        self._infos[self._side] = deserialize_message(data, CameraInfo)
+        self._payload = payload
+
+
+def subscribe_latest_camera_info(node: Node, name: str) -> dict[str, CameraInfo]:
+    """The latest ``stereo/{left,right}/<name>`` by side, kept up to date by subscriptions (see
+    :class:`LatestCameraInfo`)."""
     infos: dict[str, CameraInfo] = {}
     for side in ("left", "right"):
-        node.create_subscription(CameraInfo, f"stereo/{side}/camera_info_rect",
-                                 lambda msg, s=side: infos.__setitem__(s, msg), qos_profile_sensor_data)
+        node.create_subscription(CameraInfo, f"stereo/{side}/{name}", LatestCameraInfo(infos, side),
+                                 qos_profile_sensor_data, raw=True)
     return infos
+
+
+def subscribe_rectified_camera_info(node: Node) -> dict[str, CameraInfo]:
+    """The latest ``stereo/{left,right}/camera_info_rect`` by side."""
+    return subscribe_latest_camera_info(node, "camera_info_rect")
 
 
 def rectified_pair(left: CameraInfo, right: CameraInfo, width: int = 0, height: int = 0) -> tuple[PinholeCamera, float]:

@@ -23,6 +23,7 @@ from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue, SetPara
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
@@ -159,8 +160,8 @@ class IbvsControllerNode(Node):
             self, "joint_state_wait_s", 0.05, "wait this long (wall s) for the joint state of a frame's stamp "
             "before answering with the last one", minimum=0.0, maximum=0.5, read_only=True),
             lambda frame: self._answer(*frame))
-        self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME)
-        self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, LATEST_FRAME)
+        self.create_subscription(PointCloud2, "features/stereo", self._on_features, LATEST_FRAME, raw=True)
+        self.create_subscription(PointCloud2, "target/prediction", self._on_prediction, LATEST_FRAME, raw=True)
         self.create_subscription(JointState, "joint_states", self._on_joints, 10)
         self.infos = subscribe_rectified_camera_info(self)
         self._command_pub = self.create_publisher(JointState, "scara/joint_velocity_cmd", 10)
@@ -233,13 +234,17 @@ class IbvsControllerNode(Node):
         self.joint_history.add(stamp_to_seconds(msg.header.stamp), self.q, np.zeros(4) if qdot is None else qdot)
         self._frames.flush()
 
-    def _on_features(self, msg: PointCloud2) -> None:
+    def _on_features(self, data: bytes) -> None:
+        """Both inputs come serialized: only the one ``feedforward`` selects is converted."""
         if not self.feedforward:
-            self._frames.add(stamp_to_seconds(msg.header.stamp), (msg, from_cloud))
+            self._queue(deserialize_message(data, PointCloud2), from_cloud)
 
-    def _on_prediction(self, msg: PointCloud2) -> None:
+    def _on_prediction(self, data: bytes) -> None:
         if self.feedforward:
-            self._frames.add(stamp_to_seconds(msg.header.stamp), (msg, from_prediction_cloud))
+            self._queue(deserialize_message(data, PointCloud2), from_prediction_cloud)
+
+    def _queue(self, msg: PointCloud2, unpack) -> None:
+        self._frames.add(stamp_to_seconds(msg.header.stamp), (msg, unpack))
 
     def _answer(self, msg: PointCloud2, unpack) -> None:
         """One frame's command. A frame seen again (a lockstep resend) gets the same answer, not a second step
