@@ -29,4 +29,3 @@ def test_an_unchanged_camera_info_moves_only_the_stamp_and_a_changed_one_is_conv
     keep(info_bytes(4.0, fx=510.0, frame_id="right_optical"))
     assert infos["left"].header.frame_id == "right_optical"
     np.testing.assert_array_equal(infos["left"].k, [510.0, 0.0, 320.0, 0.0, 510.0, 240.0, 0.0, 0.0, 1.0])
-
