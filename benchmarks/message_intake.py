@@ -67,7 +67,7 @@ class Intake:
 
     def handlers(self) -> dict[tuple[str, str], tuple[type, bool, object]]:
         """``(kind, variant) -> (message type, raw, callback)``."""
-        return {("image", "rclpy"): (Image, False, lambda msg: from_image_msg(msg)),
+        return {("image", "rclpy"): (Image, False, from_image_msg),
                 ("camera_info", "rclpy"): (CameraInfo, False, lambda msg: self.infos.__setitem__("right", msg)),
                 ("camera_info", "kept"): (CameraInfo, True, self.kept_info),
                 ("point_cloud", "rclpy"): (PointCloud2, False, from_cloud),
