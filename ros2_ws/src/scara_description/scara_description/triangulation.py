@@ -1,4 +1,5 @@
-"""Depth from a stereo pair: rectified disparity (Z = fx * b / d) and general two-view triangulation."""
+"""Depth from a stereo pair: rectified disparity (Z = fx * b / d), its covariance, and general two-view
+triangulation."""
 from __future__ import annotations
 
 import numpy as np
@@ -30,6 +31,22 @@ def triangulate_rectified(left_px: np.ndarray, u_right: np.ndarray, camera: Pinh
     left_px = as_finite_array("left pixels", left_px, (None, 2))
     depth = disparity_depth(left_px[:, 0], u_right, camera.fx, baseline)
     return camera.back_project(left_px, depth)
+
+
+def rectified_point_covariance(points: np.ndarray, camera: PinholeCamera, baseline: float,
+                               pixel_std: float) -> np.ndarray:
+    """Nx3x3 covariances (m^2, left rectified optical frame) of Nx3 points triangulated by
+    :func:`triangulate_rectified`, for independent pixel noise of ``pixel_std`` on ``u_left``, ``u_right`` and
+    ``v``: ``s^2 J J^T`` with ``J`` the Jacobian of ``(X, Y, Z) = (b (u_l - c_x) / d, b f_x (v - c_y) / (f_y d),
+    f_x b / d)``, ``d = u_l - u_r = f_x b / Z``. The depth error grows as ``Z^2 / (f_x b)`` and leaks into ``X``
+    and ``Y`` off the optical axis."""
+    x, y, z = np.asarray(points, float).T
+    disparity = camera.fx * baseline / z
+    jacobian = np.zeros((len(z), 3, 3))
+    jacobian[:, :, 0] = np.column_stack([(baseline - x) / disparity, -y / disparity, -z / disparity])
+    jacobian[:, :, 1] = np.column_stack([x, y, z]) / disparity[:, None]
+    jacobian[:, 1, 2] = z / camera.fy
+    return pixel_std ** 2 * jacobian @ jacobian.transpose(0, 2, 1)
 
 
 def triangulate(left_px: np.ndarray, right_px: np.ndarray, left_camera: PinholeCamera,

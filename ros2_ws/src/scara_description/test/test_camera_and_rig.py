@@ -5,7 +5,13 @@ import pytest
 from scara_description.camera import PinholeCamera, PointBehindCameraError
 from scara_description.stereo_rig import StereoRig
 from scara_description.transforms import invert_transform, so3_exp
-from scara_description.triangulation import InvalidDisparityError, disparity_depth, triangulate, triangulate_rectified
+from scara_description.triangulation import (
+    InvalidDisparityError,
+    disparity_depth,
+    rectified_point_covariance,
+    triangulate,
+    triangulate_rectified,
+)
 
 CAMERA = PinholeCamera(fx=622.0, fy=610.0, cx=320.0, cy=241.0)
 
@@ -46,6 +52,23 @@ def test_rectified_triangulation_recovers_depth():
     np.testing.assert_allclose(triangulate_rectified(left, right[:, 0], CAMERA, rig.baseline), points)
     with pytest.raises(InvalidDisparityError):
         disparity_depth(np.array([100.0]), np.array([100.0]), CAMERA.fx, 0.06)
+
+
+def test_rectified_point_covariance_matches_the_scatter_of_noisy_matches():
+    rig = StereoRig(camera=CAMERA)
+    points = np.array([[0.01, 0.02, 0.1], [-0.05, 0.03, 0.3], [0.08, -0.06, 0.5]])
+    left = CAMERA.project(points)
+    u_right = CAMERA.project(to_frame(rig.left_to_right, points))[:, 0]
+    covariance = rectified_point_covariance(triangulate_rectified(left, u_right, CAMERA, rig.baseline), CAMERA,
+                                            rig.baseline, 0.3)
+    rng = np.random.default_rng(7)
+    for index in range(len(points)):
+        noise = rng.normal(0.0, 0.3, (20000, 3))
+        noisy_left = left[index] + noise[:, [0, 2]]
+        scatter = triangulate_rectified(noisy_left, u_right[index] + noise[:, 1], CAMERA, rig.baseline)
+        np.testing.assert_allclose(covariance[index], np.cov(scatter.T), rtol=0.08,
+                                   atol=0.05 * np.abs(covariance[index]).max())
+    assert covariance[2, 2, 2] > 20 * covariance[0, 2, 2]
 
 
 def test_general_triangulation_on_a_verged_rig():

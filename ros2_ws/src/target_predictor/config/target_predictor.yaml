@@ -8,10 +8,12 @@ target_predictor:
     velocity_std: 0.008          # m/s, the ou model's velocity spread per axis (the shipped random walk's)
     velocity_correlation_time: 0.06  # s, the ou model's velocity memory (the random walk's autocorrelation)
     lookahead_s: -1.0            # the part predicted this long after the image (s); < 0: the measured latency
-    measurement_std: 0.0005      # table-position noise of a triangulated feature (m)
+    pixel_std: 0.45              # px, a matched feature's image noise, propagated through the triangulation
+    measurement_std: 0.0005      # m, a feature's table-position noise, used when pixel_std is 0
     acceleration_std: 0.05       # KF/EKF white-noise acceleration (m/s^2)
     turn_acceleration_std: 5.0   # EKF turn-rate noise (rad/s^2): 2.0 lagged the figure-eight's turns
-    gate: 11.62                  # NIS gate (chi-square, 2 dof, 99.7 %): above it a measurement is an outlier
+    gate: 60.0                   # NIS above which a measurement is an outlier (11.62 is chi-square's 99.7 %;
+                                 # a manoeuvre's innovations exceed the noise's, and that gate dropped them)
     loss_timeout: 0.5            # s without an accepted measurement before a track restarts
     forgetting: 0.8              # RLS forgetting factor per sample
     max_rejections: 3            # outliers in a row after which a track restarts (a manoeuvre)

@@ -6,6 +6,8 @@ predicts its position and velocity at any later time. On the table the part's ow
 (straight lines, arcs), free of the camera's ego-motion, which is why the estimation happens there and not
 in the image (the image motion is target motion plus the motion the camera's twist causes, Eq. 32).
 
+Each measurement comes with its covariance (the tracker propagates the pixel noise through the
+triangulation and the camera pose, so it follows the depth) or, without one, ``measurement_std`` per axis.
 Common behaviour: predictions through gaps follow the stamps; a measurement whose innovation fails the
 gate is rejected (an outlier) and counted; ``max_rejections`` rejections in a row are a manoeuvre the
 model cannot follow (a reversal, a part put down elsewhere), and the track restarts from the latest
@@ -25,7 +27,7 @@ from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
 
 ESTIMATORS = ("none", "kf", "ekf", "rls", "ca", "imm", "ou")
-CHI2_2DOF_997 = 11.62
+MANOEUVRE_GATE = 60.0
 
 
 @dataclass(frozen=True)
@@ -33,9 +35,10 @@ class EstimatorSettings:
     """Noise and gating of the estimators (SI units)."""
 
     measurement_std: float = 0.0005
+    pixel_std: float = 0.45
     acceleration_std: float = 0.05
     turn_acceleration_std: float = 5.0
-    gate: float = CHI2_2DOF_997
+    gate: float = MANOEUVRE_GATE
     loss_timeout: float = 0.5
     forgetting: float = 0.8
     max_rejections: int = 3
@@ -66,6 +69,7 @@ class _Base:
         self.consecutive_rejections = 0
         self.last_time: float | None = None
         self.last_accepted: float | None = None
+        self._r = np.eye(2) * settings.measurement_std ** 2
 
     @property
     def initialized(self) -> bool:
@@ -79,9 +83,12 @@ class _Base:
         self.consecutive_rejections = 0
         self._reset()
 
-    def update(self, t: float, measurement: np.ndarray) -> Update:
-        """Fold in the position ``measurement`` (2,) taken at time ``t`` (s)."""
+    def update(self, t: float, measurement: np.ndarray, covariance: np.ndarray | None = None) -> Update:
+        """Fold in the position ``measurement`` (2,) taken at time ``t`` (s), of ``covariance`` (2, 2) (m^2; by
+        default ``measurement_std`` squared per axis)."""
         z = as_finite_array("measurement", measurement, (2,))
+        self._r = np.eye(2) * self.settings.measurement_std ** 2 if covariance is None else \
+            as_finite_array("measurement covariance", covariance, (2, 2))
         if self.last_time is not None and t < self.last_time:
             raise IbvsInputError(f"measurement at {t:.6f} s is older than the last one ({self.last_time:.6f} s)")
         if self.last_accepted is not None and t - self.last_accepted > self.settings.loss_timeout:
@@ -135,7 +142,7 @@ class NoPrediction(_Base):
         return self._position.copy(), np.zeros(2)
 
     def _position_variance(self) -> float:
-        return self.settings.measurement_std ** 2
+        return 0.5 * float(np.trace(self._r))
 
 
 @lru_cache(maxsize=256)
@@ -171,8 +178,8 @@ class ConstantVelocityKalman(_Base):
         kf.x = np.zeros((size, 1))
         kf.x[:2, 0] = z
         kf.H = np.eye(2, size)
-        kf.R = np.eye(2) * self.settings.measurement_std ** 2
-        kf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [0.05 ** 2] * 2 + [0.1 ** 2] * (size - 4))
+        kf.P = np.diag([0.0] * 2 + [0.05 ** 2] * 2 + [0.1 ** 2] * (size - 4))
+        kf.P[:2, :2] = self._r
         self._filter = kf
 
     def _noise_variance(self) -> float:
@@ -186,13 +193,17 @@ class ConstantVelocityKalman(_Base):
     def _update(self, t: float, z: np.ndarray) -> Update:
         self._predict_filter(t - self.last_time)
         filter_ = self._filter
-        h, r = np.eye(2, 2 * self.order), np.eye(2) * self.settings.measurement_std ** 2
+        h = np.eye(2, 2 * self.order)
         innovation = z.reshape(2, 1) - h @ filter_.x
-        nis = (innovation.T @ np.linalg.solve(h @ filter_.P @ h.T + r, innovation)).item()
+        nis = (innovation.T @ np.linalg.solve(h @ filter_.P @ h.T + self._r, innovation)).item()
         if nis > self.settings.gate:
             return Update(False, innovation.ravel(), nis)
+        self._set_measurement_noise()
         filter_.update(z.reshape(2, 1))
         return Update(True, innovation.ravel(), nis)
+
+    def _set_measurement_noise(self) -> None:
+        self._filter.R = self._r
 
     def _predict_filter(self, dt: float) -> None:
         """The filter's predict step over ``dt``, before a measurement is gated and folded in."""
@@ -305,6 +316,10 @@ class InteractingMultipleModel(ConstantAccelerationKalman):
         np.fill_diagonal(switches, stay)
         self._filter = IMMEstimator(filters, np.full(self.MODELS, 1.0 / self.MODELS), switches)
 
+    def _set_measurement_noise(self) -> None:
+        for model in self._filter.filters:
+            model.R = self._r
+
     def _predict_filter(self, dt: float) -> None:
         smooth, manoeuvre, jump = self._filter.filters
         smooth.F, smooth.Q = self._transition(dt, self.settings.jerk_std ** 2)
@@ -398,8 +413,8 @@ class CtrvExtendedKalman(_Base):
         dt = max(t - t0, 1e-6)
         ekf = _CtrvFilter()
         ekf.x = np.array([[z[0]], [z[1]], [np.arctan2(delta[1], delta[0])], [np.linalg.norm(delta) / dt], [0.0]])
-        ekf.P = np.diag([self.settings.measurement_std ** 2] * 2 + [1.0, 0.05 ** 2, 0.5 ** 2])
-        ekf.R = np.eye(2) * self.settings.measurement_std ** 2
+        ekf.P = np.diag([0.0, 0.0, 1.0, 0.05 ** 2, 0.5 ** 2])
+        ekf.P[:2, :2] = self._r
         self._filter = ekf
 
     def _process_noise(self, dt: float) -> np.ndarray:
@@ -416,6 +431,7 @@ class CtrvExtendedKalman(_Base):
         ekf.dt = t - self.last_time
         ekf.Q = self._process_noise(ekf.dt)
         ekf.predict()
+        ekf.R = self._r
         innovation = z.reshape(2, 1) - _hx(ekf.x)
         s = _h_jacobian(ekf.x) @ ekf.P @ _h_jacobian(ekf.x).T + ekf.R
         nis = (innovation.T @ np.linalg.solve(s, innovation)).item()
@@ -433,7 +449,7 @@ class CtrvExtendedKalman(_Base):
 
     def _position_variance(self) -> float:
         if self._filter is None:
-            return self.settings.measurement_std ** 2
+            return 0.5 * float(np.trace(self._r))
         return 0.5 * float(np.trace(self._filter.P[:2, :2]))
 
 
@@ -453,7 +469,7 @@ class RecursiveLeastSquares(_Base):
         self._origin = t
         self._theta = np.array([[z[0], z[1]], [0.0, 0.0]])
         self._p = np.diag([1.0, 100.0])
-        self._residual_var = self.settings.measurement_std ** 2
+        self._residual_var = 0.5 * float(np.trace(self._r))
 
     def _recentre(self, t: float) -> None:
         shift = t - self._origin
@@ -474,7 +490,7 @@ class RecursiveLeastSquares(_Base):
         self._theta = self._theta + np.outer(gain, innovation)
         self._p = (self._p - np.outer(gain, phi @ self._p)) / lam
         self._residual_var = 0.9 * self._residual_var + 0.1 * max(float(innovation @ innovation) / 2.0,
-                                                                  self.settings.measurement_std ** 2)
+                                                                  0.5 * float(np.trace(self._r)))
         return Update(True, innovation, nis)
 
     def _predict(self, t: float) -> tuple[np.ndarray, np.ndarray]:

@@ -40,10 +40,10 @@ from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import TargetPrediction
 from scara_description.joint_history import JointHistory
 from scara_description.kinematics import InvalidJointStateError, ScaraKinematics, reorder_joint_state
-from target_predictor.estimators import CHI2_2DOF_997, ESTIMATORS, EstimatorSettings
+from target_predictor.estimators import ESTIMATORS, EstimatorSettings
 from target_predictor.table_tracker import TableTracker
 
-ESTIMATOR_PARAMETERS = ("measurement_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
+ESTIMATOR_PARAMETERS = ("measurement_std", "pixel_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
                         "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "jump_acceleration_std",
                         "mode_switch_probability", "velocity_std", "velocity_correlation_time")
 
@@ -63,8 +63,11 @@ class TargetPredictorNode(Node):
                                  "seen from the camera as it was at the stamp (the controller adds the camera's "
                                  "own motion); < 0: the measured pipeline latency", minimum=-1.0, maximum=1.0)
         defaults = EstimatorSettings()
-        declare(self, "measurement_std", defaults.measurement_std, "table-position noise of a feature (m)",
-                minimum=1e-6, maximum=0.1)
+        declare(self, "pixel_std", defaults.pixel_std, "image noise of a matched feature (px) per coordinate, "
+                "propagated through the triangulation into each measurement's covariance; 0: measurement_std",
+                minimum=0.0, maximum=20.0)
+        declare(self, "measurement_std", defaults.measurement_std, "table-position noise of a feature (m) when "
+                "pixel_std is 0", minimum=1e-6, maximum=0.1)
         declare(self, "acceleration_std", defaults.acceleration_std, "white-noise acceleration (m/s^2)",
                 minimum=1e-6, maximum=10.0)
         declare(self, "turn_acceleration_std", defaults.turn_acceleration_std, "EKF turn-rate noise (rad/s^2)",
@@ -81,8 +84,9 @@ class TargetPredictorNode(Node):
                 minimum=1e-6, maximum=10.0)
         declare(self, "velocity_correlation_time", defaults.velocity_correlation_time, "OU model: time in which the "
                 "part's velocity forgets itself (s; large: the constant-velocity model)", minimum=1e-3, maximum=100.0)
-        declare(self, "gate", CHI2_2DOF_997, "NIS above which a measurement is an outlier", minimum=1.0,
-                maximum=1e6)
+        declare(self, "gate", defaults.gate, "NIS above which a measurement is an outlier (11.62: chi-square, "
+                "2 dof, 99.7 %; the default is looser, as a manoeuvre's innovations exceed the noise's)",
+                minimum=1.0, maximum=1e6)
         declare(self, "loss_timeout", defaults.loss_timeout, "seconds without a measurement before a track resets",
                 minimum=0.01, maximum=10.0)
         declare(self, "forgetting", defaults.forgetting, "RLS forgetting factor per sample", minimum=0.5,
@@ -164,7 +168,7 @@ class TargetPredictorNode(Node):
         try:
             camera, baseline = rectified_pair(self.infos["left"], self.infos["right"])
             base_t_camera = self._camera_pose(q)
-            report = self.tracker.update(t, features, base_t_camera)
+            report = self.tracker.update(t, features, base_t_camera, camera, baseline)
             horizon = self.lookahead if self.lookahead >= 0.0 else self.latency.value
             prediction = self.tracker.predict(t + horizon, base_t_camera, camera, baseline, features)
         except IbvsInputError as exc:

@@ -10,7 +10,10 @@ CTRV model describe: lines and arcs on a plane, in metres and seconds.
 
 Per frame: the camera pose at the image stamp (``base_T_camera``, forward kinematics of the joint state at
 that stamp), each matched feature to the base frame, its ``(x, y)`` into its estimator and its height into
-a running mean. Prediction at ``t``: each estimator's position and velocity at ``t``, seen from the camera
+a running mean. The measurement's covariance is the pixel noise (``pixel_std``) propagated through the
+triangulation and the camera's rotation, so a feature seen from close by (a descending pick) counts for more
+than one seen from afar, and the filters are told the same noise at every resolution (``pixel_std`` 0: the
+fixed ``measurement_std``). Prediction at ``t``: each estimator's position and velocity at ``t``, seen from the camera
 at its pose at ``t``: pixels in both images and the image velocity of the target's motion alone (camera
 held still), ``d/dt (fx X/Z + cx) = fx (dX Z - X dZ) / Z^2`` (and the same with ``X - b`` on the right).
 """
@@ -23,6 +26,7 @@ import numpy as np
 from ibvs_core.features import StereoFeatures, TargetPrediction
 from scara_description.camera import PinholeCamera
 from scara_description.transforms import invert_transform
+from scara_description.triangulation import rectified_point_covariance
 from target_predictor.estimators import EstimatorSettings, InteractingMultipleModel, Update, make_estimator
 
 HEIGHT_SMOOTHING = 0.1
@@ -89,15 +93,25 @@ class TableTracker:
                   if isinstance(track, InteractingMultipleModel) and track.initialized]
         return float(np.mean(values)) if values else None
 
-    def update(self, t: float, features: StereoFeatures, base_t_camera: np.ndarray) -> FrameReport:
-        """Fold in the matched features of the frame stamped ``t`` seen from camera pose ``base_t_camera``."""
+    def update(self, t: float, features: StereoFeatures, base_t_camera: np.ndarray, camera: PinholeCamera,
+               baseline: float) -> FrameReport:
+        """Fold in the matched features of the frame stamped ``t`` seen from camera pose ``base_t_camera`` through
+        the rectified pair ``camera``, ``baseline``."""
         updates = []
         points = features.points @ base_t_camera[:3, :3].T + base_t_camera[:3, 3]
-        for index in np.flatnonzero(features.valid & np.isfinite(points).all(axis=1)):
+        measured = np.flatnonzero(features.valid & np.isfinite(points).all(axis=1) & (features.points[:, 2] > 0.0))
+        covariances = [None] * self.count
+        if self.settings.pixel_std > 0.0 and len(measured):
+            rotation = base_t_camera[:3, :3]
+            in_camera = rectified_point_covariance(features.points[measured], camera, baseline,
+                                                   self.settings.pixel_std)
+            for index, covariance in zip(measured, rotation @ in_camera @ rotation.T):
+                covariances[index] = covariance[:2, :2]
+        for index in measured:
             track = self._tracks[index]
             if track.last_time is not None and t <= track.last_time:
                 continue
-            updates.append(track.update(t, points[index, :2]))
+            updates.append(track.update(t, points[index, :2], covariances[index]))
             height = self._heights[index]
             self._heights[index] = points[index, 2] if not np.isfinite(height) else \
                 height + HEIGHT_SMOOTHING * (points[index, 2] - height)

@@ -1,4 +1,6 @@
 """Table-plane tracking: ego-motion removed, de/dt of the target's motion, prediction into both images."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -7,6 +9,7 @@ from scara_description.camera import PinholeCamera
 from scara_description.joint_history import JointHistory
 from scara_description.kinematics import ScaraKinematics
 from scara_description.stereo_rig import StereoRig
+from target_predictor.estimators import EstimatorSettings
 from target_predictor.table_tracker import TableTracker
 
 CAMERA = PinholeCamera(622.0, 622.0, 320.0, 241.0)
@@ -52,7 +55,8 @@ def run(estimator, speed, seconds=4.0):
     tracker = TableTracker(estimator, 4)
     for k in range(int(seconds / PERIOD)):
         t = k * PERIOD
-        tracker.update(t, observe(part_corners(t, speed), camera_pose(joints(t))), camera_pose(joints(t)))
+        tracker.update(t, observe(part_corners(t, speed), camera_pose(joints(t))), camera_pose(joints(t)), CAMERA,
+                       BASELINE)
     return tracker, t
 
 
@@ -109,8 +113,8 @@ def test_outliers_are_gated_out():
     tracker, t = run("kf", speed=0.02, seconds=2.0)
     pose = camera_pose(joints(t + PERIOD))
     wrong = observe(part_corners(t + PERIOD, 0.02) + [0.05, 0.0, 0.0], pose)
-    report = tracker.update(t + PERIOD, wrong, pose)
-    assert report.rejected == 4 and report.mean_nis > 11.62 and tracker.rejected_count == 4
+    report = tracker.update(t + PERIOD, wrong, pose, CAMERA, BASELINE)
+    assert report.rejected == 4 and report.mean_nis > tracker.settings.gate and tracker.rejected_count == 4
 
 
 def test_the_imm_reports_its_manoeuvre_probability_and_the_other_estimators_none():
@@ -121,8 +125,28 @@ def test_the_imm_reports_its_manoeuvre_probability_and_the_other_estimators_none
     for k in range(1, 10):
         pose = camera_pose(joints(t + k * PERIOD))
         jolted = part_corners(t + k * PERIOD, 0.02) + [0.5 * 0.4 * (k * PERIOD) ** 2, 0.0, 0.0]
-        steady.update(t + k * PERIOD, observe(jolted, pose), pose)
+        steady.update(t + k * PERIOD, observe(jolted, pose), pose, CAMERA, BASELINE)
     assert 0.0 < calm < 0.5 < steady.manoeuvre_probability <= 1.0
+
+
+@pytest.mark.parametrize("pixel_std", [0.45, 0.0])
+def test_the_measurement_noise_follows_the_depth_unless_it_is_given_in_metres(pixel_std):
+    settings = replace(EstimatorSettings(), pixel_std=pixel_std)
+    stds = {}
+    for quill in (0.0, 0.1):
+        q = np.array([0.2, 1.5, quill, 0.3])
+        pose = camera_pose(q)
+        features = observe(part_corners(0.0, 0.0), pose)
+        tracker = TableTracker("kf", 4, settings)
+        tracker.update(0.0, features, pose, CAMERA, BASELINE)
+        stds[float(np.median(features.points[:, 2]))] = tracker.predict(0.0, pose, CAMERA, BASELINE, features).sigma
+    (near, near_std), (far, far_std) = sorted(stds.items())
+    assert far > 1.5 * near
+    if pixel_std:
+        np.testing.assert_allclose(near_std / far_std, near / far, rtol=0.15)
+        assert 0.3 * pixel_std * near / CAMERA.fx < near_std.min() < 3 * pixel_std * near / CAMERA.fx
+    else:
+        np.testing.assert_allclose([near_std, far_std], settings.measurement_std)
 
 
 def test_joint_history_interpolates_and_extrapolates_a_little():
