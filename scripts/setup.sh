@@ -25,9 +25,11 @@ packages=(ros2_ws/src/*/package.xml)
 pkg_hash="$(cat ros2_ws/src/*/setup.py ros2_ws/src/*/setup.cfg ros2_ws/src/*/package.xml | sha256sum | cut -d' ' -f1)"
 if [ "$(cat "$VENV/.ibvs-pkgs" 2>/dev/null)" != "$pkg_hash" ]; then
   echo "setup: installing the workspace packages into the venv (editable)"
+  editables=()
+  for xml in "${packages[@]}"; do editables+=(-e "$(dirname "$xml")"); done
+  "${PIP[@]}" install --no-deps --no-build-isolation "${editables[@]}" > "$VENV/.ibvs-pip.log" 2>&1 \
+    || { cat "$VENV/.ibvs-pip.log"; exit 1; }
   for xml in "${packages[@]}"; do
-    "${PIP[@]}" install --no-deps --no-build-isolation -e "$(dirname "$xml")" > "$VENV/.ibvs-pip.log" 2>&1 \
-      || { cat "$VENV/.ibvs-pip.log"; exit 1; }
     # setup.cfg puts executables in <prefix>/lib/<package>/ (where `ros2 run` looks); link them into bin/
     pkg="$(basename "$(dirname "$xml")")"
     for exe in "$VENV/lib/$pkg"/*; do
