@@ -228,6 +228,21 @@ def test_outliers_are_gated_and_loss_resets(name):
     np.testing.assert_allclose(estimator.predict(60 * PERIOD + 2.0)[0], [0.3, 0.3])
 
 
+@pytest.mark.parametrize("name", ["none", "kf", "ekf", "rls", "ca", "imm", "ou"])
+def test_a_measurement_covariance_stands_for_measurement_std(name):
+    told = make_estimator(name, KEEPS_ITS_VELOCITY)
+    given = make_estimator(name, EstimatorSettings(velocity_correlation_time=2.0, velocity_std=0.03,
+                                                   measurement_std=0.05))
+    covariance = np.eye(2) * KEEPS_ITS_VELOCITY.measurement_std ** 2
+    rng = np.random.default_rng(4)
+    for k in range(40):
+        z = linear(k * PERIOD) + rng.normal(0.0, 0.0005, 2) + (k == 30) * np.array([0.01, 0.0])
+        assert told.update(k * PERIOD, z).accepted == given.update(k * PERIOD, z, covariance).accepted
+        np.testing.assert_allclose(given.position_std(), told.position_std(), rtol=1e-9)
+    np.testing.assert_allclose(given.predict(45 * PERIOD), told.predict(45 * PERIOD), rtol=1e-9, atol=1e-12)
+    assert given.rejected == told.rejected == (name != "none")
+
+
 @pytest.mark.parametrize("name", ["kf", "ekf", "rls", "ca", "imm", "ou"])
 def test_a_reversal_restarts_the_track_after_max_rejections(name):
     estimator = make_estimator(name, KEEPS_ITS_VELOCITY)
