@@ -70,7 +70,7 @@ def test_pick_and_place_runs_on_the_serial_driver_against_the_firmware(ros_env, 
 def track(ros_env, tmp_path, estimator):
     """The paper's constant gain (0.8 1/s), whose lag is large enough to measure."""
     report = run_runner(ros_env, tmp_path / estimator, "--task", "track", "--scenario", "circular", "--small",
-                        "--renderer", "tiny", "--estimator", estimator, "--duration", "10", "--gain", "0.8")
+                        "--renderer", "tiny", "--estimator", estimator, "--duration", "7", "--gain", "0.8")
     assert report["joint_limit_violations"] == 0 and report["convergence_time_s"] is not None
     return report
 

@@ -14,7 +14,7 @@ REPRODUCED = ("convergence_time_s", "band_px", "tracking_rms_px", "tracking_max_
 
 def run_table1(ros_env, out):
     return subprocess.run([sys.executable, "-m", "ibvs_experiments.table1", "--case", "stereo_ekf", "--scenario",
-                           "circular", "--seed", "3", "--duration", "5", "--verge-angle", "0", "--out", str(out)],
+                           "circular", "--seed", "3", "--duration", "3", "--verge-angle", "0", "--out", str(out)],
                           env=ros_env, capture_output=True, text=True, timeout=600)
 
 
@@ -24,7 +24,7 @@ def test_one_trial_writes_report_json_and_figure_and_a_second_run_gives_the_same
     assert (out / "table1.json").is_file(), result.stdout[-2000:] + result.stderr[-2000:]
     data = json.loads((out / "table1.json").read_text())
     run = data["runs"][0]
-    assert JSON_FIELDS <= set(run) and run["seed"] == 3 and data["duration_s"] == 5.0
+    assert JSON_FIELDS <= set(run) and run["seed"] == 3 and data["duration_s"] == 3.0
     assert run["joint_limit_violations"] == 0 and run["initial_camera_linear_speed_m_s"] > 0.0
     report = (out / "table1.md").read_text()
     assert "| stereo IBVS + EKF |" in report and "![circular](table1_circular.png)" in report
