@@ -69,7 +69,8 @@ class _Base:
         self.consecutive_rejections = 0
         self.last_time: float | None = None
         self.last_accepted: float | None = None
-        self._r = np.eye(2) * settings.measurement_std ** 2
+        self._fixed_noise = np.eye(2) * settings.measurement_std ** 2
+        self._r = self._fixed_noise
 
     @property
     def initialized(self) -> bool:
@@ -87,7 +88,7 @@ class _Base:
         """Fold in the position ``measurement`` (2,) taken at time ``t`` (s), of ``covariance`` (2, 2) (m^2; by
         default ``measurement_std`` squared per axis)."""
         z = as_finite_array("measurement", measurement, (2,))
-        self._r = np.eye(2) * self.settings.measurement_std ** 2 if covariance is None else \
+        self._r = self._fixed_noise if covariance is None else \
             as_finite_array("measurement covariance", covariance, (2, 2))
         if self.last_time is not None and t < self.last_time:
             raise IbvsInputError(f"measurement at {t:.6f} s is older than the last one ({self.last_time:.6f} s)")

@@ -43,8 +43,8 @@ from scara_description.kinematics import InvalidJointStateError, ScaraKinematics
 from target_predictor.estimators import ESTIMATORS, EstimatorSettings
 from target_predictor.table_tracker import TableTracker
 
-ESTIMATOR_PARAMETERS = ("measurement_std", "pixel_std", "acceleration_std", "turn_acceleration_std", "gate", "loss_timeout",
-                        "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "jump_acceleration_std",
+ESTIMATOR_PARAMETERS = ("measurement_std", "pixel_std", "acceleration_std", "turn_acceleration_std", "gate",
+                        "loss_timeout", "forgetting", "max_rejections", "jerk_std", "manoeuvre_jerk_std", "jump_acceleration_std",
                         "mode_switch_probability", "velocity_std", "velocity_correlation_time")
 
 

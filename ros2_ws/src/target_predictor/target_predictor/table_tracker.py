@@ -13,9 +13,10 @@ that stamp), each matched feature to the base frame, its ``(x, y)`` into its est
 a running mean. The measurement's covariance is the pixel noise (``pixel_std``) propagated through the
 triangulation and the camera's rotation, so a feature seen from close by (a descending pick) counts for more
 than one seen from afar, and the filters are told the same noise at every resolution (``pixel_std`` 0: the
-fixed ``measurement_std``). Prediction at ``t``: each estimator's position and velocity at ``t``, seen from the camera
-at its pose at ``t``: pixels in both images and the image velocity of the target's motion alone (camera
-held still), ``d/dt (fx X/Z + cx) = fx (dX Z - X dZ) / Z^2`` (and the same with ``X - b`` on the right).
+fixed ``measurement_std``). Prediction at ``t``: each estimator's position and velocity at ``t``, seen from
+the camera at its pose at ``t``: pixels in both images and the image velocity of the target's motion alone
+(camera held still), ``d/dt (fx X/Z + cx) = fx (dX Z - X dZ) / Z^2`` (and the same with ``X - b`` on the
+right).
 """
 from __future__ import annotations
 
