@@ -77,12 +77,16 @@ class Jogger:
             if time.monotonic() >= deadline:
                 return
 
-    def wait_for_joints(self, timeout: float = 20.0) -> bool:
-        """True once a joint state has arrived."""
+    def wait_for_driver(self, timeout: float = 20.0) -> bool:
+        """True once a joint state has arrived and the driver's subscription has matched the commands (discovery
+        matches the two directions separately: keys pressed before the second would move nothing)."""
         deadline = time.monotonic() + timeout
-        while self.q is None and time.monotonic() < deadline:
+        while not self._driver_ready() and time.monotonic() < deadline:
             self.spin(0.05)
-        return self.q is not None
+        return self._driver_ready()
+
+    def _driver_ready(self) -> bool:
+        return self.q is not None and self._commands.get_subscription_count() > 0
 
     def command(self, velocity: np.ndarray) -> None:
         """One stamped command, held back at position limits."""
@@ -217,8 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                              parameter_overrides=[Parameter("use_sim_time", value=args.use_sim_time)])
     jogger = Jogger(node)
     try:
-        if not jogger.wait_for_joints():
-            print("ibvs_jog: no joint_states from the driver", file=sys.stderr)
+        if not jogger.wait_for_driver():
+            print("ibvs_jog: no joint_states from the driver, or it does not take the commands", file=sys.stderr)
             return 1
         if args.actions:
             return run_steps(jogger, args.actions, args.speed)
