@@ -103,9 +103,11 @@ class Inspector:
         while time.monotonic() < deadline and not until():
             self._rclpy.spin_once(self.node, timeout_sec=0.05)
 
-    def discover(self, settle: float = 3.0, timeout: float = 10.0) -> None:
-        """Spin until the graph (nodes and topics) has not changed for ``settle`` s, at most ``timeout`` s
-        (discovery here takes 0.05-2.6 s; with 2 s of calm a loaded machine once listed two nodes short)."""
+    def discover(self, settle: float = 4.0, timeout: float = 12.0) -> None:
+        """Spin until the graph (nodes and topics) has not changed for ``settle`` s, at most ``timeout`` s.
+        Discovery here takes 0.05-2.6 s; a participant that missed the first exchange is heard at its next
+        announcement, which Fast DDS sends every 3 s: the calm must outlast that (with 2 s, then 3 s, a loaded
+        machine once listed nodes short)."""
         deadline = time.monotonic() + timeout
         seen, stable_since = None, time.monotonic()
         while time.monotonic() < deadline:
