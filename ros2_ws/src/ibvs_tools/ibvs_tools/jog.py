@@ -80,10 +80,9 @@ class Jogger:
     def wait_for_driver(self, timeout: float = 20.0) -> bool:
         """True once a joint state has arrived and the driver's subscription has matched the commands (discovery
         matches the two directions separately: keys pressed before the second would move nothing)."""
-        deadline = time.monotonic() + timeout
-        while not self._driver_ready() and time.monotonic() < deadline:
-            self.spin(0.05)
-        return self._driver_ready()
+        from ibvs_common.graph import wait_until
+
+        return wait_until(self.node, self._driver_ready, timeout)
 
     def _driver_ready(self) -> bool:
         return self.q is not None and self._commands.get_subscription_count() > 0
