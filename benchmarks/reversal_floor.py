@@ -1,15 +1,20 @@
 """How low any estimator can take the tracking error on the shipped line, whose part reverses at once.
 
-A model of the loop, no ROS: the camera moves over the table at the commanded velocity; frames come at
-``--frame-rate`` and each measures the part's position (white noise); the command computed from a frame acts
-``--horizon`` later and is the estimated part velocity plus the gain times the predicted error at that time
-(the controller's law with feedforward and latency compensation, reduced to the table plane), its change
-bounded by ``--acceleration-limit``. The error is the part-to-camera offset at each frame, in pixels of a
-camera of ``--focal-px`` (the simulator's 640x480 one by default) at the set-point depth. Besides the
-estimators it runs two oracles that know the part's true path: one takes the true velocity at the frame (not
-causal: at the first frame after a reversal no measurement has seen the new velocity yet), one the true
-velocity a frame late (what two measurements after the reversal give: the best a causal estimator can do
-without knowing the path). Prints tracking RMS per estimator (median over seeds) and writes JSON.
+A model of the loop, no ROS: the SCARA carries the camera rig over the table; frames come at ``--frame-rate``
+(their phase against the part's reversals drawn per seed) and each measures the part's position (white noise
+of ``--noise``, which the estimators are told, as the pipeline tells them the noise from the pixels); the
+command computed from a frame acts ``--horizon`` later and is the estimated part velocity plus the gain times
+the predicted error at that time (the controller's law with feedforward and latency compensation, reduced to
+the table plane). The command becomes joint velocities through the arm's Jacobian (the yaw held), reached
+from the last ones within the joint acceleration limits as the controller shapes them
+(``JointLimits.limit_acceleration``; ``--acceleration-scale`` scales the limits, 0 lifts them). The arm starts
+at the scenario's servo pose. The error is the part-to-rig offset at each frame, in pixels of a camera of
+``--focal-px`` (the simulator's 640x480 one by default) at the set-point depth. Besides the estimators it
+runs two oracles that know the part's true path: one takes the true velocity at the frame (not causal: at the
+first frame after a reversal no measurement has seen the new velocity yet; the floor of this law on this
+arm), one the true velocity a frame late (what two noise-free measurements after the reversal give). Prints
+tracking RMS per estimator (median over seeds; all frames after the first second, those of the half second
+after each reversal, and the others) and writes JSON.
 
     python benchmarks/reversal_floor.py [--seeds 3] [--json results/reversal_floor.json]
 """
@@ -22,12 +27,18 @@ from pathlib import Path
 import numpy as np
 
 from ibvs_core.files import write_atomically
+from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_experiments.table1 import scenario_path
+from scara_description.kinematics import JointLimits, ScaraKinematics
+from scara_description.stereo_rig import default_mount
 from scara_driver_sim.scenario import CameraSpec, PartTrajectory, load_scenario
-from target_predictor.estimators import ESTIMATORS, make_estimator
+from target_predictor.estimators import ESTIMATORS, EstimatorSettings, make_estimator
 
 SUBSTEPS = 32
 SETPOINT_DEPTH = 0.273  # m, the shipped set-points' marker depth
+CLEARANCE = 0.12  # m, ibvs_pick_place's servo height above the grasp
+PLANAR_JOINTS = [0, 1, 3]  # shoulder, elbow, wrist: the joints that move the rig over the table
+REVERSAL_WINDOW_S = 0.5  # s after a reversal counted as its transient
 
 
 class Oracle:
@@ -52,35 +63,86 @@ class Oracle:
         return self.position(last) + velocity * (t - last), velocity
 
 
-def tracking_rms_px(estimator, path: PartTrajectory, args: argparse.Namespace, seed: int) -> float:
-    """RMS (px) of the part-to-camera offset at the frames after the first second."""
+class ArmCarriedRig:
+    """The rig's centre over the table, moved by the SCARA's shoulder, elbow and wrist at a commanded table
+    velocity (the yaw held), the joint velocities' change per command bounded by the acceleration limits."""
+
+    def __init__(self, q: np.ndarray, acceleration_scale: float) -> None:
+        self.kinematics = ScaraKinematics()
+        self.q, self.qdot = np.array(q, dtype=float), np.zeros(4)
+        self.limits = JointLimits.from_kinematics(self.kinematics)
+        self.scale = acceleration_scale
+        self.rig_offset = default_mount()[:, 3]
+
+    def position(self) -> np.ndarray:
+        return (self.kinematics.forward(self.q) @ self.rig_offset)[:2]
+
+    def velocity(self) -> np.ndarray:
+        return (self.kinematics.jacobian(self.q) @ self.qdot)[:2]
+
+    def command(self, table_velocity: np.ndarray, period: float) -> None:
+        """Joint velocities for ``table_velocity`` of the rig (wrist turning the yaw back), within the limits."""
+        jacobian = self.kinematics.jacobian(self.q)[np.ix_([0, 1, 5], PLANAR_JOINTS)]
+        wanted = np.zeros(4)
+        wanted[PLANAR_JOINTS] = np.linalg.solve(jacobian, np.array([*table_velocity, 0.0]))
+        if self.scale > 0.0:
+            limits = JointLimits(self.limits.names, self.limits.lower, self.limits.upper, self.limits.velocity,
+                                 self.limits.acceleration * self.scale)
+            wanted, _ = limits.limit_acceleration(wanted, self.qdot, period)
+        self.qdot = wanted
+
+    def move(self, dt: float) -> None:
+        self.q = self.q + self.qdot * dt
+
+
+def tracking_errors_px(estimator, path: PartTrajectory, q_servo: np.ndarray, args: argparse.Namespace,
+                       seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frame times (s) and the part-to-rig offset (px) at each frame."""
     rng = np.random.default_rng(seed)
     pixels_per_metre = args.focal_px / SETPOINT_DEPTH
     period, dt = 1.0 / args.frame_rate, 1.0 / (args.frame_rate * SUBSTEPS)
-    camera, velocity = np.array(path.pose(0.0)[:2]), np.zeros(2)
+    phase = rng.uniform(0.0, period)
+    rig = ArmCarriedRig(q_servo, args.acceleration_scale)
     pending: list[tuple[float, np.ndarray]] = []
-    errors = []
+    times, errors = [], []
     for frame in range(int(args.duration * args.frame_rate)):
-        t = frame * period
+        t = phase + frame * period
         truth = np.array(path.pose(t)[:2])
-        errors.append(np.linalg.norm(truth - camera) * pixels_per_metre)
+        times.append(t)
+        errors.append(np.linalg.norm(truth - rig.position()) * pixels_per_metre)
         estimator.update(t, truth + rng.normal(0.0, args.noise, 2))
         position, part_velocity = estimator.predict(t + args.horizon)
-        camera_then = camera + velocity * args.horizon
-        pending.append((t + args.horizon, part_velocity + args.gain * (position - camera_then)))
+        rig_then = rig.position() + rig.velocity() * args.horizon
+        pending.append((t + args.horizon, part_velocity + args.gain * (position - rig_then)))
         for k in range(SUBSTEPS):
-            now = t + k * dt
-            if pending and pending[0][0] <= now:
-                goal = pending.pop(0)[1]
-                velocity = velocity + _bounded(goal - velocity, args.acceleration_limit * period)
-            camera = camera + velocity * dt
-    return float(np.sqrt(np.mean(np.square(errors[int(args.frame_rate):]))))
+            if pending and pending[0][0] <= t + k * dt:
+                rig.command(pending.pop(0)[1], period)
+            rig.move(dt)
+    return np.array(times), np.array(errors)
 
 
-def _bounded(change: np.ndarray, largest: float) -> np.ndarray:
-    """``change`` scaled down to a norm of ``largest`` (no bound when ``largest`` <= 0)."""
-    norm = float(np.linalg.norm(change))
-    return change if largest <= 0.0 or norm <= largest else change * (largest / norm)
+def reversal_times(path: PartTrajectory, duration: float, step: float = 1e-3) -> np.ndarray:
+    """Instants (s) at which the part's velocity turns by more than 90 degrees within ``step``."""
+    t = np.arange(0.0, duration + step, step)
+    velocity = np.diff(np.array([path.pose(x)[:2] for x in t]), axis=0)
+    turned = np.einsum("ij,ij->i", velocity[1:], velocity[:-1]) < 0.0
+    return t[1:-1][turned]
+
+
+def rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(values)))) if values.size else float("nan")
+
+
+def tracking_figures(estimator, path: PartTrajectory, q_servo: np.ndarray, args: argparse.Namespace,
+                     seed: int) -> dict[str, float]:
+    """Tracking RMS (px) over the frames after the first second: all of them, those within
+    ``REVERSAL_WINDOW_S`` after a reversal, and the others."""
+    times, errors = tracking_errors_px(estimator, path, q_servo, args, seed)
+    kept = times >= 1.0
+    since = times[:, None] - reversal_times(path, args.duration)[None, :]
+    near = ((since >= 0.0) & (since < REVERSAL_WINDOW_S)).any(axis=1)
+    return {"all": rms(errors[kept]), "after_reversal": rms(errors[kept & near]),
+            "elsewhere": rms(errors[kept & ~near])}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,18 +158,28 @@ def main(argv: list[str] | None = None) -> int:
                         help="m per axis (0.46 px per coordinate at the set-point depth)")
     parser.add_argument("--focal-px", type=float, default=CameraSpec().fx,
                         help="the camera's focal length in pixels (default: the simulator's 640x480 camera)")
-    parser.add_argument("--acceleration-limit", type=float, default=0.0, help="m/s^2 of the camera (0: none)")
+    parser.add_argument("--acceleration-scale", type=float, default=1.0,
+                        help="factor on the SCARA's joint acceleration limits (0: no limit)")
     parser.add_argument("--json", type=Path, default=Path("results/reversal_floor.json"))
     args = parser.parse_args(argv)
-    path = PartTrajectory(load_scenario(scenario_path("linear")))
+    scenario = scenario_path("linear")
+    path = PartTrajectory(load_scenario(scenario))
+    *_, q_servo = scenario_setpoint(scenario, CLEARANCE)
+    settings = EstimatorSettings(measurement_std=args.noise)
     candidates = {"oracle, velocity at the frame": lambda: Oracle(path, 0),
                   "oracle, velocity a frame late": lambda: Oracle(path, 1),
-                  **{name: (lambda name=name: make_estimator(name)) for name in ESTIMATORS}}
+                  **{name: (lambda name=name: make_estimator(name, settings)) for name in ESTIMATORS}}
     results = {}
+    print(f"  {'':32s} {'all':>8s} {'0.5 s after a reversal':>24s} {'elsewhere':>10s}  (px, median of seeds)")
     for label, make in candidates.items():
-        values = [tracking_rms_px(make(), path, args, seed) for seed in range(args.seeds)]
-        results[label] = {"median_px": float(np.median(values)), "values_px": values}
-        print(f"  {label:32s} {np.median(values):5.2f} px  ({min(values):.2f}-{max(values):.2f})", flush=True)
+        runs = [tracking_figures(make(), path, q_servo, args, seed) for seed in range(args.seeds)]
+        values = [run["all"] for run in runs]
+        results[label] = {"median_px": float(np.median(values)), "values_px": values,
+                          **{f"{part}_median_px": float(np.median([run[part] for run in runs]))
+                             for part in ("after_reversal", "elsewhere")}}
+        row = results[label]
+        print(f"  {label:32s} {row['median_px']:5.2f} ({min(values):.2f}-{max(values):.2f})"
+              f" {row['after_reversal_median_px']:14.2f} {row['elsewhere_median_px']:16.2f}", flush=True)
     write_atomically(args.json, json.dumps({"settings": {k: str(v) if isinstance(v, Path) else v
                                                          for k, v in vars(args).items()}, "results": results},
                                            indent=1))
