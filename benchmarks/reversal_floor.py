@@ -21,6 +21,7 @@ after each reversal, and the others) and writes JSON.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
@@ -70,8 +71,9 @@ class ArmCarriedRig:
     def __init__(self, q: np.ndarray, acceleration_scale: float) -> None:
         self.kinematics = ScaraKinematics()
         self.q, self.qdot = np.array(q, dtype=float), np.zeros(4)
-        self.limits = JointLimits.from_kinematics(self.kinematics)
-        self.scale = acceleration_scale
+        limits = JointLimits.from_kinematics(self.kinematics)
+        self.limits = None if acceleration_scale <= 0.0 else dataclasses.replace(
+            limits, acceleration=limits.acceleration * acceleration_scale)
         self.rig_offset = default_mount()[:, 3]
 
     def position(self) -> np.ndarray:
@@ -85,10 +87,8 @@ class ArmCarriedRig:
         jacobian = self.kinematics.jacobian(self.q)[np.ix_([0, 1, 5], PLANAR_JOINTS)]
         wanted = np.zeros(4)
         wanted[PLANAR_JOINTS] = np.linalg.solve(jacobian, np.array([*table_velocity, 0.0]))
-        if self.scale > 0.0:
-            limits = JointLimits(self.limits.names, self.limits.lower, self.limits.upper, self.limits.velocity,
-                                 self.limits.acceleration * self.scale)
-            wanted, _ = limits.limit_acceleration(wanted, self.qdot, period)
+        if self.limits is not None:
+            wanted, _ = self.limits.limit_acceleration(wanted, self.qdot, period)
         self.qdot = wanted
 
     def move(self, dt: float) -> None:
