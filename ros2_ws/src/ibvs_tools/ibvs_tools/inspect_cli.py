@@ -24,6 +24,11 @@ from ibvs_core.errors import IbvsInputError
 
 ARRAY_PREVIEW = 8
 SUMMARISED_TYPES = {"sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/PointCloud2"}
+# Discovery here takes 0.05-2.6 s, but a participant that missed the first exchange is heard at its next
+# announcement, which Fast DDS sends every 3 s: a calm of the graph must outlast that, and a wait for one
+# topic or service must allow several (5 s once missed a service on a loaded machine).
+GRAPH_SETTLE_S = 4.0
+GRAPH_TIMEOUT_S = 12.0
 
 
 class InspectError(IbvsInputError):
@@ -103,11 +108,9 @@ class Inspector:
         while time.monotonic() < deadline and not until():
             self._rclpy.spin_once(self.node, timeout_sec=0.05)
 
-    def discover(self, settle: float = 4.0, timeout: float = 12.0) -> None:
-        """Spin until the graph (nodes and topics) has not changed for ``settle`` s, at most ``timeout`` s.
-        Discovery here takes 0.05-2.6 s; a participant that missed the first exchange is heard at its next
-        announcement, which Fast DDS sends every 3 s: the calm must outlast that (with 2 s, then 3 s, a loaded
-        machine once listed nodes short)."""
+    def discover(self, settle: float = GRAPH_SETTLE_S, timeout: float = GRAPH_TIMEOUT_S) -> None:
+        """Spin until the graph (nodes and topics) has not changed for ``settle`` s, at most ``timeout`` s
+        (with 2 s, then 3 s of calm, a loaded machine once listed nodes short)."""
         deadline = time.monotonic() + timeout
         seen, stable_since = None, time.monotonic()
         while time.monotonic() < deadline:
@@ -129,7 +132,7 @@ class Inspector:
                 raise InspectError(f"no topic {topic} in domain {os.environ.get('ROS_DOMAIN_ID')}")
             self.spin_for(0.2)
 
-    def subscribe(self, topic: str, callback, raw: bool = False, wait: float = 5.0) -> str:
+    def subscribe(self, topic: str, callback, raw: bool = False, wait: float = GRAPH_TIMEOUT_S) -> str:
         """Subscribe with a QoS every publisher matches (best effort, volatile); returns the type name."""
         from rclpy.qos import qos_profile_sensor_data
 
@@ -182,9 +185,9 @@ def from_parameter_value(value) -> Any:
 
 def command_echo(inspector: Inspector, args: argparse.Namespace) -> int:
     received = []
-    type_name = inspector.subscribe(args.topic, received.append)
-    printed = 0
     deadline = time.monotonic() + args.timeout
+    type_name = inspector.subscribe(args.topic, received.append, wait=args.timeout)
+    printed = 0
     while printed < args.count and time.monotonic() < deadline:
         inspector.spin_for(0.2, lambda: bool(received))
         while received and printed < args.count:
@@ -245,7 +248,7 @@ def command_set(inspector: Inspector, args: argparse.Namespace) -> int:
 def command_call(inspector: Inspector, args: argparse.Namespace) -> int:
     from std_srvs.srv import SetBool, Trigger
 
-    deadline = time.monotonic() + 5.0
+    deadline = time.monotonic() + GRAPH_TIMEOUT_S
     types: list[str] = []
     while not types and time.monotonic() < deadline:
         types = dict(inspector.node.get_service_names_and_types()).get(args.service, [])
@@ -273,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     echo = sub.add_parser("echo", help="print messages of a topic")
     echo.add_argument("topic")
     echo.add_argument("--count", type=int, default=1)
-    echo.add_argument("--timeout", type=float, default=10.0)
+    echo.add_argument("--timeout", type=float, default=10.0, help="s for the topic to appear and its messages to arrive")
     for name in ("hz", "bw"):
         rate = sub.add_parser(name, help="message rate" if name == "hz" else "bandwidth")
         rate.add_argument("topic")

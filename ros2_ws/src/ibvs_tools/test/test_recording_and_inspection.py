@@ -88,8 +88,9 @@ def test_echo_of_diagnostics_shows_the_level_as_a_number(ros_env, pipeline):
 
 def test_rate_and_bandwidth_of_the_images(ros_env, pipeline):
     code, out = tool(ros_env, "ibvs_inspect", "hz", "/stereo/left/image_rect", "--window", "4")
-    rate = float(re.search(r"average rate ([0-9.]+) Hz", out).group(1))
-    assert code == 0 and 1.0 < rate < 40.0, out  # 30 fps paced by the wall clock: 3 Hz seen on a starved machine
+    found = re.search(r"average rate ([0-9.]+) Hz", out)
+    # 30 fps paced by the wall clock: 3 Hz seen on a starved machine
+    assert code == 0 and found and 1.0 < float(found.group(1)) < 40.0, out
     code, out = tool(ros_env, "ibvs_inspect", "bw", "/stereo/left/image_rect", "--window", "4")
     assert code == 0 and re.search(r"mean size 307\.\d kB", out), out  # mono8 640x480: 307200 bytes + header
 
