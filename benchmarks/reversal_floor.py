@@ -38,7 +38,6 @@ from target_predictor.estimators import ESTIMATORS, EstimatorSettings, make_esti
 SUBSTEPS = 32
 SETPOINT_DEPTH = 0.273  # m, the shipped set-points' marker depth
 CLEARANCE = 0.12  # m, ibvs_pick_place's servo height above the grasp
-PLANAR_JOINTS = [0, 1, 3]  # shoulder, elbow, wrist: the joints that move the rig over the table
 REVERSAL_WINDOW_S = 0.5  # s after a reversal counted as its transient
 
 
@@ -84,9 +83,7 @@ class ArmCarriedRig:
 
     def command(self, table_velocity: np.ndarray, period: float) -> None:
         """Joint velocities for ``table_velocity`` of the rig (wrist turning the yaw back), within the limits."""
-        jacobian = self.kinematics.jacobian(self.q)[np.ix_([0, 1, 5], PLANAR_JOINTS)]
-        wanted = np.zeros(4)
-        wanted[PLANAR_JOINTS] = np.linalg.solve(jacobian, np.array([*table_velocity, 0.0]))
+        wanted = self.kinematics.planar_joint_velocities(self.q, np.array([*table_velocity, 0.0]))
         if self.limits is not None:
             wanted, _ = self.limits.limit_acceleration(wanted, self.qdot, period)
         self.qdot = wanted

@@ -34,14 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ibvs_core.errors import IbvsInputError
 from ibvs_core.features import StereoFeatures
 from scara_description.camera import PinholeCamera
 from scara_description.kinematics import JointLimits, ScaraKinematics
 from scara_description.transforms import homogeneous, invert_transform, rot_z, wrap_angle, yaw_of
 
 QUILL = 2
-PLANAR_JOINTS = (0, 1, 3)
 
 
 @dataclass(frozen=True)
@@ -183,11 +181,7 @@ class GraspApproach:
         distance = float(np.linalg.norm(planar_error))
         tolerance = s.position_tolerance + period * float(np.linalg.norm(self.part.velocity))
         twist = np.array([*self.part.velocity, 0.0]) + gain * np.array([*planar_error, yaw_error])
-        jacobian = self.kinematics.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]
-        if abs(np.linalg.det(jacobian)) < 1e-9:
-            raise IbvsInputError("the arm is singular (elbow straight): cannot follow the part")
-        velocity = np.zeros(4)
-        velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, twist)
+        velocity = self.kinematics.planar_joint_velocities(q, twist)
         allowed = np.clip(1.0 - distance / s.descend_within, 0.0, 1.0)
         travel = allowed * (flange[2, 3] - goal[2, 3])
         if s.blind_height > 0.0 and distance > tolerance:

@@ -16,6 +16,8 @@ from ibvs_core.errors import IbvsInputError
 from ibvs_core.validation import as_finite_array
 from scara_description.transforms import homogeneous, rot_x, rot_z, wrap_angle
 
+PLANAR_JOINTS = (0, 1, 3)  # shoulder, elbow, wrist: the joints that move the flange in the table plane
+
 JOINT_NAMES = ("shoulder_joint", "elbow_joint", "quill_joint", "wrist_joint")
 
 
@@ -146,6 +148,17 @@ class ScaraKinematics:
         jac[2, 2] = -1.0
         jac[5, [0, 1, 3]] = 1.0
         return jac
+
+    def planar_joint_velocities(self, q: np.ndarray, twist: np.ndarray) -> np.ndarray:
+        """Joint velocities, the quill at rest, that move the flange at the planar ``twist`` (vx, vy in m/s, yaw
+        rate in rad/s; base frame): shoulder, elbow and wrist solve the Jacobian's x, y and yaw rows. Raises
+        :class:`IbvsInputError` at the singularity (elbow straight)."""
+        jacobian = self.jacobian(q)[np.ix_((0, 1, 5), PLANAR_JOINTS)]
+        if abs(np.linalg.det(jacobian)) < 1e-9:
+            raise IbvsInputError("the arm is singular (elbow straight): it cannot move the flange in the plane")
+        velocity = np.zeros(4)
+        velocity[list(PLANAR_JOINTS)] = np.linalg.solve(jacobian, as_finite_array("planar twist", twist, (3,)))
+        return velocity
 
     def inverse(self, position: np.ndarray, yaw: float, elbow_up: bool = True) -> np.ndarray:
         """Joint vector placing the flange at ``position`` (base frame) with flange yaw ``yaw`` (rad).

@@ -73,6 +73,21 @@ def test_inverse_kinematics_round_trip(q):
     np.testing.assert_allclose(KIN.forward(solved), pose, atol=1e-9)
 
 
+@pytest.mark.parametrize("q", random_configurations(20, seed=2))
+def test_planar_joint_velocities_move_the_flange_at_the_planar_twist_and_leave_the_quill(q):
+    if abs(np.sin(q[1])) < 0.05:
+        q = q + np.array([0.0, 0.3, 0.0, 0.0])
+    twist = np.array([0.03, -0.02, 0.4])
+    qdot = KIN.planar_joint_velocities(q, twist)
+    np.testing.assert_allclose(KIN.jacobian(q) @ qdot, [twist[0], twist[1], 0.0, 0.0, 0.0, twist[2]], atol=1e-12)
+    assert qdot[2] == 0.0
+
+
+def test_planar_joint_velocities_refuse_the_straight_elbow():
+    with pytest.raises(IbvsInputError, match="singular"):
+        KIN.planar_joint_velocities(np.array([0.4, 0.0, 0.02, 0.0]), np.array([0.01, 0.0, 0.0]))
+
+
 def test_inverse_kinematics_rejects_unreachable_points():
     with pytest.raises(UnreachablePoseError):
         KIN.inverse(np.array([0.5, 0.0, 0.2]), 0.0)
