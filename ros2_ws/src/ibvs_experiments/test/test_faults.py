@@ -17,6 +17,7 @@ from ibvs_common.paths import package_share
 from ibvs_controller.setpoint import save_setpoint
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_testing import fastdds_files, node_process, remove_orphaned_fastdds_files, wait_for_nodes, wait_until
+from scara_description.kinematics import ScaraKinematics
 from scara_driver_sim.scenario import SMALL_CAMERA
 
 
@@ -29,6 +30,20 @@ def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_th
     assert all(row["ok"] and row["joint_limit_violations"] == 0 for row in rows.values()), rows
     assert rows["target_leaves_view"]["went_lost"], "a target out of view is reported LOST"
     assert (tmp_path / "fault_suite.md").read_text().count("| yes |") == 3
+
+
+WATCHDOG_S = 0.1  # the driver's watchdog_timeout
+# Sim seconds from a command's last arrival to rest: the watchdog, then braking from the velocity limits at the
+# acceleration limits (0.25 s); 30 joint states (0.3 s) once caught a joint still braking at 0.47 rad/s.
+ARM = ScaraKinematics()
+STOP_S = WATCHDOG_S + float(np.max(ARM.velocity_limits / ARM.acceleration_limits))
+STOP_WAIT_S = 4.0 * STOP_S  # wall seconds: realtime runs at 0.5-1.0 of real time here
+
+
+def stops(probe, speed):
+    """The robot comes to rest (every joint under 0.01 rad/s or m/s) within ``STOP_WAIT_S``; a watchdog that
+    never trips holds the last command, so the robot keeps moving."""
+    return wait_until(probe, lambda: speed() < 0.01, STOP_WAIT_S)
 
 
 def enable(probe, value):
@@ -83,9 +98,7 @@ def test_a_killed_controller_stops_the_robot_and_a_restarted_one_waits_to_be_ena
             assert enable(probe, True)
             assert wait_until(probe, lambda: speed() > 0.05, 30.0), "the servo moves the robot"
             os.killpg(controller.pid, signal.SIGKILL)
-            killed_at = len(joints)
-            assert wait_until(probe, lambda: len(joints) > killed_at + 30, 10.0)
-            assert speed() < 0.01, "the driver's watchdog stopped the robot after the controller died"
+            assert stops(probe, speed), "the driver's watchdog stopped the robot after the controller died"
         with node_process("ibvs_controller", "ibvs_controller_node", ros_env, controller_args) as restarted:
             count = len(status)
             assert wait_until(probe, lambda: len(status) > count + 5, 60.0), restarted.lines
@@ -118,8 +131,6 @@ def test_a_killed_vision_node_stops_the_robot_and_servoing_resumes_when_it_is_ba
             assert enable(probe, True)
             assert wait_until(probe, lambda: speed() > 0.05, 30.0), "the servo moves the robot"
             os.killpg(process.pid, signal.SIGKILL)
-            killed_at = len(joints)
-            assert wait_until(probe, lambda: len(joints) > killed_at + 30, 10.0)
-            assert speed() < 0.01, f"the watchdog stopped the robot after {victim} died"
+            assert stops(probe, speed), f"the watchdog stopped the robot after {victim} died"
         with node_process(package, executable, ros_env, victim_args):
             assert wait_until(probe, lambda: speed() > 0.05, 60.0), "servoing resumes with the node back"
