@@ -18,6 +18,7 @@ from ibvs_controller.setpoint import save_setpoint
 from ibvs_experiments.sim_setpoint import scenario_setpoint
 from ibvs_testing import fastdds_files, node_process, remove_orphaned_fastdds_files, wait_for_nodes, wait_until
 from scara_description.kinematics import ScaraKinematics
+from scara_driver_sim.safety import SafetyGate
 from scara_driver_sim.scenario import SMALL_CAMERA
 
 
@@ -32,11 +33,10 @@ def test_short_fault_suite_recovers_from_drops_delay_and_a_target_that_leaves_th
     assert (tmp_path / "fault_suite.md").read_text().count("| yes |") == 3
 
 
-WATCHDOG_S = 0.1  # the driver's watchdog_timeout
 # Sim seconds from a command's last arrival to rest: the watchdog, then braking from the velocity limits at the
 # acceleration limits (0.25 s); 30 joint states (0.3 s) once caught a joint still braking at 0.47 rad/s.
 ARM = ScaraKinematics()
-STOP_S = WATCHDOG_S + float(np.max(ARM.velocity_limits / ARM.acceleration_limits))
+STOP_S = SafetyGate.watchdog_timeout + float(np.max(ARM.velocity_limits / ARM.acceleration_limits))
 STOP_WAIT_S = 4.0 * STOP_S  # wall seconds: realtime runs at 0.5-1.0 of real time here
 
 
