@@ -20,7 +20,9 @@ The last 7-9 cm of the descent are blind: with the tool over the part, the tool 
 cameras (the rig looks past it from 6 cm aside). There the part's pose is dead-reckoned from the last
 measurement and velocity, or, with the target predictor, predicted by its model (its tracks outlive the view
 by ``loss_timeout``). With ``blind_height`` the quill waits that high above the grasp height until the tool is
-over the part, so that a fast quill spends only its plunge blind.
+over the part, so that a fast quill spends only its plunge blind. A part known to be at rest (the place
+check's re-pick from the fixture) is not followed: its goal stays where the convergence put it, the joints
+averaged over the convergence hold, and nothing is dead-reckoned.
 
 "Over the part" is within ``position_tolerance`` plus the distance the part moves in one frame: a part at
 rest is gripped within the tolerance (0.3 mm: a millimetre put its re-pick from the fixture up to 1.2 mm
@@ -142,13 +144,16 @@ class GraspApproach:
     """The goal flange pose relative to the part, and the law that follows it (see the module's text)."""
 
     def __init__(self, kinematics: ScaraKinematics, q: np.ndarray, part: PartObservation,
-                 grasp_offset: np.ndarray, settings: GraspSettings | None = None) -> None:
+                 grasp_offset: np.ndarray, settings: GraspSettings | None = None, at_rest: bool = False) -> None:
+        """``at_rest``: the part is known not to move (it was just put down): the goal stays where the
+        convergence at ``q`` put it, and later measurements and any estimated velocity are ignored."""
         self.kinematics = kinematics
         self.settings = settings or GraspSettings()
         self.limits = JointLimits.from_kinematics(kinematics)
+        self.at_rest = at_rest
         goal = kinematics.forward(q) @ homogeneous(np.eye(3), np.asarray(grasp_offset, dtype=float))
         self.part_to_goal = invert_transform(_pose_matrix(part.pose)) @ goal
-        self.part = part
+        self.part = PartObservation(part.time, part.pose, np.zeros(2)) if at_rest else part
 
     def observe(self, part: PartObservation) -> None:
         """A new measurement of the part (the estimate is dead-reckoned until the next). Position and velocity
@@ -156,8 +161,10 @@ class GraspApproach:
         moves to the image's edge), only nudges the estimate by ``yaw_blend``, 0 by default: the goal's yaw is
         then the flange's at convergence, which the servo set from all the features (the static grasp's
         accuracy), and a part that spins is not followed in yaw. No yaw rate is estimated (one estimated from
-        those yaws, dead-reckoned while the part is out of view, turned the tool by 4 deg)."""
-        if part.time <= self.part.time:
+        those yaws, dead-reckoned while the part is out of view, turned the tool by 4 deg). A part at rest is
+        not re-measured: the last frames before the tool hides it are the noisiest (the estimator's velocity
+        jumped by ~1 mm/s there, dead-reckoned over the 0.4 s blind descent: 0.5 mm)."""
+        if self.at_rest or part.time <= self.part.time:
             return
         pose = part.pose.copy()
         pose[3] = self.part.pose[3] + self.settings.yaw_blend * wrap_angle(part.pose[3] - self.part.pose[3])

@@ -24,8 +24,8 @@ check's tolerance.
   where the part was released (the grasp offset undone), switch the tracker to the part and servo on it with
   the pick set-point. Once converged, a grasp from there would put the tool over the part: when that is
   further than the tolerances from where the tool released it (a grip off the part's centre, which the tool
-  hides from the cameras while it holds it), the part is picked again, as a static part, and placed again,
-  up to ``place_attempts`` placements in all; then
+  hides from the cameras while it holds it), the part is picked again, as a part at rest (the goal where
+  the check converged, not followed), and placed again, up to ``place_attempts`` placements in all; then
   FAULT. A check that has not converged on the part ``place_check_timeout_s`` after the switch (the part not
   seen) ends as before the check, in ``IDLE:done, unchecked``.
 
@@ -360,13 +360,14 @@ class Task:
         """Quill travel from the servo height to the grasp (m)."""
         return float(self.settings.grasp_offset[2])
 
-    def begin_grasp(self, q: np.ndarray, part: PartObservation | None) -> None:
-        """From CONVERGED: start following the part to the grasp pose (FAULT without a view of the part)."""
+    def begin_grasp(self, q: np.ndarray, part: PartObservation | None, at_rest: bool = False) -> None:
+        """From CONVERGED: start following the part to the grasp pose (FAULT without a view of the part);
+        ``at_rest``: the part was just put down, the goal stays where the convergence at ``q`` put it."""
         if part is None:
             self.set_state(TaskState.FAULT, "grasp: the part's pose is not measured")
             return
         approach = GraspApproach(self.kinematics, q, part, np.array(self.settings.grasp_offset, dtype=float),
-                                 self.grasp_settings)
+                                 self.grasp_settings, at_rest=at_rest)
         goal = approach.goal(part.time)
         try:
             self.kinematics.inverse(goal[:3, 3], yaw_of(goal), elbow_up=bool(q[1] >= 0.0))
@@ -394,7 +395,7 @@ class Task:
             self.set_state(TaskState.FAULT, f"placed {1e3 * distance:.1f} mm, {np.degrees(yaw):.1f} deg off")
         else:
             self.grasp_attempts_made = 0
-            self.begin_grasp(q, part)
+            self.begin_grasp(q, part, at_rest=True)
 
     def begin_place_check(self, q: np.ndarray) -> None:
         """After the lift from the fixture: move the rig back over where the part was released (the grasp

@@ -65,6 +65,18 @@ def test_the_goal_moves_with_the_part_and_a_measured_yaw_only_nudges_the_estimat
     assert approach.part.pose[0] == pytest.approx(0.251)
 
 
+def test_a_part_at_rest_keeps_the_converged_goal_whatever_is_measured_or_estimated_later():
+    part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.array([0.001, -0.001]))
+    offset = np.array([0.0, 0.06, 0.05])
+    converged = KIN.forward(Q) @ homogeneous(np.eye(3), offset)
+    approach = GraspApproach(KIN, Q, part, offset, at_rest=True)
+    approach.observe(PartObservation(0.1, np.array([0.2505, 0.2, 0.0, 0.1]), np.array([0.001, 0.0])))
+    np.testing.assert_allclose(approach.goal(0.5), converged, atol=1e-12)
+    moving = GraspApproach(KIN, Q, part, offset)
+    moving.observe(PartObservation(0.1, np.array([0.2505, 0.2, 0.0, 0.1]), np.array([0.001, 0.0])))
+    np.testing.assert_allclose(moving.goal(0.5)[:3, 3] - converged[:3, 3], [0.0009, 0.0, 0.0], atol=1e-12)
+
+
 def test_the_quill_waits_until_the_tool_is_over_the_part_and_never_outruns_its_brakes():
     part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2))
     approach = GraspApproach(KIN, Q, part, np.array([0.0, 0.06, 0.08]))

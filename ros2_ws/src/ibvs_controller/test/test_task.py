@@ -325,6 +325,16 @@ def test_the_place_check_picks_a_part_placed_off_again_until_its_placements_are_
         assert not task.tracker_on_fixture and world.frame().request is None
 
 
+def test_the_place_checks_re_pick_takes_the_part_as_at_rest_the_first_grasp_follows_it():
+    task = make_task(place_check_tolerance=0.001, place_attempts=2)
+    world = GrippingWorld(task, [0.003, 0.0])
+    task.enable(True)
+    world.until(lambda s: task.approach is not None)
+    assert not task.approach.at_rest, "the first grasp follows a part that may move"
+    world.until(lambda s: task.history.count("GRASP:descend") == 2, frames=6000)
+    assert task.approach is not None and task.approach.at_rest, "the part the check found was just put down"
+
+
 def test_the_place_check_also_measures_the_yaw_and_is_off_without_a_tolerance():
     task = make_task(place_check_tolerance=0.001, place_attempts=1)
     world = GrippingWorld(task, [0.0])
