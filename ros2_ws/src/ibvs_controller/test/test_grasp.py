@@ -126,31 +126,48 @@ FAST_QUILL = ScaraKinematics(velocity_limits=np.array([1.5, 2.0, 1.0, 3.0]),
                              acceleration_limits=np.array([6.0, 8.0, 10.0, 12.0]))
 
 
-def approach_heights(kinematics: ScaraKinematics, settings: GraspSettings, period: float) -> np.ndarray:
-    """(time, height above the grasp, distance from over the part, reached) every 240 Hz step of a static
-    part's approach from the servo pose, as the task runs it: each command shaped within the acceleration
-    limits from the last, held for ``period``, followed at those limits; and on for 0.3 s after the grasp pose
-    is reached (the task follows the part while it grips)."""
+def approach_heights(kinematics: ScaraKinematics, settings: GraspSettings, period: float,
+                     delay_frames: int = 0) -> np.ndarray:
+    """(time, height above the grasp, distance from over the part, reached, how far the flange is past the goal
+    along the first planar error) every 240 Hz step of a static part's approach from the servo pose, as the task
+    runs it: each command shaped within the acceleration limits from the last, acting ``delay_frames`` frames
+    later, held for ``period``, followed at those limits; and on for 0.3 s after the grasp pose is reached (the
+    task follows the part while it grips)."""
     part = PartObservation(0.0, np.array([0.25, 0.2, 0.0, 0.1]), np.zeros(2))
     approach = GraspApproach(kinematics, Q, part, np.array([0.0, 0.06, 0.12]), settings)
     limits = JointLimits.from_kinematics(kinematics)
     q, velocity, command, rows, dt = Q.copy(), np.zeros(4), np.zeros(4), [], 1.0 / 240.0
+    goal = approach.goal(0.0)[:2, 3]
+    direction = (goal - kinematics.forward(Q)[:2, 3]) / np.linalg.norm(goal - kinematics.forward(Q)[:2, 3])
+    commands = [np.zeros(4)] * (delay_frames + 1)
     reached_at = None
     for k in range(int(2.0 / dt)):
         t = k * dt
         if k % round(period / dt) == 0:
             step = approach.step(t, q, period=period, previous=command)
             command, _ = limits.limit_acceleration(step.velocity, command, period)
+            commands = [*commands[1:], command]
             if step.reached and reached_at is None:
                 reached_at = t
-        rows.append((t, kinematics.forward(q)[2, 3] - approach.goal(t)[2, 3], step.position_error,
-                     reached_at is not None))
+        flange = kinematics.forward(q)
+        rows.append((t, flange[2, 3] - approach.goal(t)[2, 3], step.position_error, reached_at is not None,
+                     float((flange[:2, 3] - goal) @ direction)))
         if reached_at is not None and t > reached_at + 0.3:
             break
-        velocity += np.clip(command - velocity, -kinematics.acceleration_limits * dt,
+        velocity += np.clip(commands[0] - velocity, -kinematics.acceleration_limits * dt,
                             kinematics.acceleration_limits * dt)
         q = q + velocity * dt
     return np.array(rows)
+
+
+@pytest.mark.parametrize("kinematics", [KIN, FAST_QUILL], ids=["lab arm", "fast arm"])
+@pytest.mark.parametrize("delay_frames", [0, 1, 2])
+def test_the_tool_closes_on_the_part_without_passing_it_though_commands_act_frames_late(kinematics, delay_frames):
+    """The 6 cm from the servo pose to over the part: the closing speed brakes within the acceleration limits
+    (the proportional law alone passed the goal by 1.4 mm with a frame of delay, 8 mm with two)."""
+    rows = approach_heights(kinematics, GraspSettings(), 1.0 / 30.0, delay_frames)
+    assert rows[-1, 3], "reached the grasp pose"
+    assert rows[:, 4].max() < 2e-4, f"went {rows[:, 4].max() * 1000:.2f} mm past the goal"
 
 
 @pytest.mark.parametrize("kinematics, settings", [
