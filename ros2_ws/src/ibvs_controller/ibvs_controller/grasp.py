@@ -6,13 +6,13 @@ that goal *relative to the part* (``part^-1 @ flange @ offset``), so that while 
 moves with it: every frame the part's pose on the table is measured from its features (the predicted
 features at the actuation time when the predictor runs) and the camera pose, the goal follows, and the law
 
-    v = v_part + s(d) (goal - flange) / d,   s(d) = sqrt(c^2 + 2 b a d) - c,   c = b a / K
+    v = v_part + s(d) (goal - flange) / d,   s(d) = K d  (d <= b a / K^2),  sqrt(2 b a d - (b a / K)^2)  beyond
 
 (x, y; the yaw at ``K``; the part's velocity fed forward; ``d`` the planar distance, ``a`` the acceleration the
-joint limits allow along it, ``b`` the ``braking`` share: the proportional ``K d`` near the goal, and never a
-deceleration the arm cannot make) drives the arm while the quill descends, only as far as the tool is
-already over the part, at a speed from which it can brake within its acceleration limit
-(``min(v_max, K d, sqrt(2 b a d))``, with the quill's ``K`` and ``a``). Each command holds
+joint limits allow along it, ``b`` the ``braking`` share: the proportional ``K d`` near the goal, braking into
+it at ``b a`` from further off, never a deceleration the arm cannot make) drives the arm while the quill
+descends, only as far as the tool is already over the part, at a speed from which it can brake within its
+acceleration limit (``min(v_max, K d, sqrt(2 b a d))``, with the quill's ``K`` and ``a``). Each command holds
 for a frame, which that bound ignores: a 1 m/s quill at 10 m/s² would go 13 mm past the grasp height with
 ``K`` = 25 1/s at 30 Hz. So the speed is also capped by the frame-held stop (``frame_held_speed``): the
 quill, reaching the command from its last one at its acceleration limit, holding it a frame, then braking,
@@ -179,18 +179,18 @@ class GraspApproach:
 
     def closing_speed(self, q: np.ndarray, error: np.ndarray, gain: float) -> float:
         """The speed (m/s) at which the tool closes the planar ``error`` (m, base frame) on top of the part's
-        velocity: ``sqrt(c^2 + 2 b a d) - c`` with ``c = b a / gain``, where ``d`` is the distance and ``a`` the
-        acceleration the joints' limits allow along the error at ``q``, ``b`` the ``braking`` share of it: the
-        proportional ``gain d`` near the goal, ``sqrt(2 b a d)`` far from it, and never a deceleration above
-        ``b a``. The proportional law alone asks ``gain^2 d``: from the 6 cm between the servo pose and the grasp
-        the arm could not brake in time and passed the goal by 2.3 mm."""
+        velocity: the proportional ``gain d`` where its deceleration ``gain^2 d`` is within ``A`` (``d <= A /
+        gain^2``), and beyond that the speed from which it brakes at ``A`` into that law, ``sqrt(2 A d -
+        (A / gain)^2)``; ``A`` is the ``braking`` share of the acceleration the joints' limits allow along the
+        error at ``q``. The proportional law alone asks ``gain^2 d``: from the 6 cm between the servo pose and
+        the grasp the arm could not brake in time and passed a part at rest by 2.3 mm."""
         distance = float(np.linalg.norm(error))
         per_unit = np.abs(self.kinematics.planar_joint_velocities(q, np.array([*(error / distance), 0.0])))
         moving = per_unit > 0.0
-        acceleration = float(np.min(self.limits.acceleration[moving] / per_unit[moving]))
-        budget = self.settings.braking * acceleration
-        c = budget / gain
-        return float(np.sqrt(c * c + 2.0 * budget * distance) - c)
+        budget = self.settings.braking * float(np.min(self.limits.acceleration[moving] / per_unit[moving]))
+        if distance <= budget / gain ** 2:
+            return gain * distance
+        return float(np.sqrt(2.0 * budget * distance - (budget / gain) ** 2))
 
     def step(self, t: float, q: np.ndarray, max_gain: float = float("inf"), period: float = 1.0 / 30.0,
              previous: np.ndarray | None = None) -> GraspStep:
