@@ -190,16 +190,17 @@ def test_the_tool_closes_on_the_part_without_passing_it_though_commands_act_a_fr
 
 @pytest.mark.parametrize("kinematics, settings", [
     (KIN, GraspSettings()), (FAST_QUILL, GraspSettings(descent_gain=12.0)), (FAST_QUILL, GraspSettings()),
-    (FAST_QUILL, GraspSettings(blind_height=0.075)), (FAST_QUILL, GraspSettings(gain=7.0)),
-    (KIN, GraspSettings(gain=10.0))],
+    (FAST_QUILL, GraspSettings(blind_height=0.075)), (FAST_QUILL, GraspSettings(gain=10.0)),
+    (KIN, GraspSettings(gain=15.0))],
     ids=["lab quill", "fast quill, low gain", "fast quill", "fast quill, blind hold", "fast quill, brisker arm",
          "lab quill, brisker arm"])
 def test_a_quill_whose_command_holds_a_frame_stops_before_the_part(kinematics, settings):
     """The grasp height is 3 mm above the part (the simulator's contact gap): the quill may not go past it by
     half of that, though each command holds for a frame, before or after it is reached. Before the frame-held
     cap the 1 m/s quill went 13 mm past at the default gains and the lab quill 4 mm after reaching it. The
-    arm's gain is bounded as the docs say: the task scales the quill's change with the arm's, so a brisker arm
-    cuts the quill's braking (the fast quill went 9 mm past at ``gain`` 8, the lab quill 8 mm at 15)."""
+    task scales the quill's change with the arm's, so an arm that asked for more deceleration than it has cut
+    the quill's braking: before the closing speed the fast quill went 24 mm past at ``gain`` 10, the lab quill
+    8 mm at 15."""
     rows = approach_heights(kinematics, settings, 1.0 / 30.0)
     assert rows[-1, 3], "reached the grasp pose"
     assert rows[:, 1].min() > -0.0015, f"went {-rows[:, 1].min() * 1000:.1f} mm past the grasp height"
