@@ -138,7 +138,8 @@ def approach_heights(kinematics: ScaraKinematics, settings: GraspSettings, perio
     limits = JointLimits.from_kinematics(kinematics)
     q, velocity, command, rows, dt = Q.copy(), np.zeros(4), np.zeros(4), [], 1.0 / 240.0
     goal = approach.goal(0.0)[:2, 3]
-    direction = (goal - kinematics.forward(Q)[:2, 3]) / np.linalg.norm(goal - kinematics.forward(Q)[:2, 3])
+    first_error = goal - kinematics.forward(Q)[:2, 3]
+    direction = first_error / np.linalg.norm(first_error)
     commands = [np.zeros(4)] * (delay_frames + 1)
     reached_at = None
     for k in range(int(2.0 / dt)):
