@@ -11,6 +11,7 @@ install ``ros2 topic echo/hz/bw`` and ``ros2 param`` work on the same topics: al
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
 import sys
 import time
@@ -29,6 +30,10 @@ SUMMARISED_TYPES = {"sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage", 
 # topic or service must allow several (5 s once missed a service on a loaded machine).
 GRAPH_SETTLE_S = 4.0
 GRAPH_TIMEOUT_S = 12.0
+# Leaving the graph once hung after a command had printed its result (in the DDS teardown; not reproduced):
+# past this many seconds the process prints every thread's stack to stderr and exits with 1 (its output
+# flushed before).
+TEARDOWN_TIMEOUT_S = 10.0
 
 
 class InspectError(IbvsInputError):
@@ -93,8 +98,11 @@ class Inspector:
     def __init__(self) -> None:
         import rclpy
 
+        from ibvs_common.node_runner import participant_creation_lock
+
         rclpy.init()
-        self.node = rclpy.create_node(f"ibvs_inspect_{os.getpid()}")
+        with participant_creation_lock():
+            self.node = rclpy.create_node(f"ibvs_inspect_{os.getpid()}")
         self._rclpy = rclpy
 
     def close(self) -> None:
@@ -267,7 +275,7 @@ def command_call(inspector: Inspector, args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command-line entry point."""
+    """Command-line entry point (of a process: its teardown is bounded by ``TEARDOWN_TIMEOUT_S``)."""
     parser = argparse.ArgumentParser(prog="ibvs_inspect", description=__doc__.splitlines()[0])
     parser.add_argument("--domain-id", type=int, default=None, help="the pipeline's ROS_DOMAIN_ID")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -322,6 +330,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         return 130
     finally:
+        sys.stdout.flush()
+        faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT_S, exit=True)
         inspector.close()
 
 
