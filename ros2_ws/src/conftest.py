@@ -18,7 +18,7 @@ def pytest_collection_modifyitems(items):
 
 @pytest.fixture(scope="session")
 def ros_env(tmp_path_factory):
-    """The product's ROS environment for this test run (fresh domain id, logs in a temp dir). At the end of
+    """The product's ROS environment for this test process (its own domain id, logs in a temp dir). At the end of
     the run, the Fast DDS shared-memory files that appeared during it and that no live process maps (left by
     a node that did not exit cleanly) are removed, and named."""
     before = fastdds_files()

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from ibvs_testing import node_process, wait_for_nodes
+from ibvs_testing import fastdds_files, node_process, orphaned_fastdds_files, wait_for_nodes
 
 WORKSPACE = Path(__file__).resolve().parents[3]
 NODES = [("stereo_camera", "stereo_camera_node", "stereo_camera"),
@@ -13,10 +13,6 @@ NODES = [("stereo_camera", "stereo_camera_node", "stereo_camera"),
          ("target_predictor", "target_predictor_node", "target_predictor"),
          ("ibvs_controller", "ibvs_controller_node", "ibvs_controller"),
          ("scara_driver_sim", "scara_driver_node", "scara_driver")]
-
-
-def fastdds_shm_files():
-    return {p.name for p in Path("/dev/shm").glob("*fastrtps_*")}
 
 
 @pytest.mark.parametrize("package, executable, node_name", NODES)
@@ -56,13 +52,14 @@ def test_installed_stereo_calibrate_calibrates_the_sample_pairs(ros_env, tmp_pat
 
 
 def test_launcher_starts_every_node_and_stops_cleanly(ros_env, tmp_path):
-    before = fastdds_shm_files()
+    before = fastdds_files()
     result = subprocess.run([sys.executable, "-m", "ibvs_bringup.launcher", "--profile", "sim_static",
                              "--duration", "1", "--log-dir", str(tmp_path)], env=ros_env,
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "all 5 nodes are up" in result.stdout
-    assert fastdds_shm_files() <= before, "a process left Fast DDS shared-memory files behind"
+    # (files another test process creates meanwhile are mapped by it, or younger than a second)
+    assert not orphaned_fastdds_files(before, min_age_s=1.0), "a process left Fast DDS shared-memory files behind"
 
 
 def test_launcher_fails_when_a_node_cannot_start(ros_env, tmp_path):

@@ -25,15 +25,13 @@ goes during a trial, in its own process.
 from __future__ import annotations
 
 import cProfile
-import fcntl
 import os
 import signal
 import sys
 import tempfile
 import threading
-import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import rclpy
@@ -44,6 +42,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ibvs_common.processes import machine_lock
 from ibvs_common.ros_env import apply_ros_environment
 from ibvs_core.errors import IbvsInputError
 
@@ -56,33 +55,12 @@ PARTICIPANT_LOCK_PATH = Path(tempfile.gettempdir()) / f"ibvs_dds_participant.{os
 PARTICIPANT_LOCK_TIMEOUT_S = 30.0
 
 
-@contextmanager
 def participant_creation_lock(path: Path = PARTICIPANT_LOCK_PATH,
-                              timeout_s: float = PARTICIPANT_LOCK_TIMEOUT_S) -> Iterator[bool]:
-    """Hold the machine-wide lock under which the product's processes create their DDS participants; yields
+                              timeout_s: float = PARTICIPANT_LOCK_TIMEOUT_S) -> AbstractContextManager[bool]:
+    """The machine-wide lock under which the product's processes create their DDS participants; it yields
     whether it was acquired (after ``timeout_s`` the caller goes on without it: a stuck holder must not stop
-    the robot's nodes from starting, nor may a lock file it cannot open). The kernel releases the lock of a
-    process that dies."""
-    try:
-        handle = open(path, "a")
-    except OSError:
-        yield False
-        return
-    with handle:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except BlockingIOError:
-                if time.monotonic() >= deadline:
-                    yield False
-                    return
-                time.sleep(0.01)
-        try:
-            yield True
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+    the robot's nodes from starting)."""
+    return machine_lock(path, timeout_s)
 
 
 def make_executor(context: Context | None = None) -> Executor:

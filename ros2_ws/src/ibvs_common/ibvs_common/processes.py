@@ -1,17 +1,48 @@
-"""Starting, watching and stopping the product's ROS processes (used by the launcher and the tests)."""
+"""Starting, watching and stopping the product's ROS processes (used by the launcher and the tests), and the
+machine-wide file lock that serializes what two of them must not do at once."""
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import signal
 import subprocess
 import sys
 import threading
-from collections.abc import Callable, Mapping, Sequence
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
 from ibvs_common.scheduling import Scheduling, SchedulingError
+
+
+@contextmanager
+def machine_lock(path: Path, timeout_s: float) -> Iterator[bool]:
+    """Hold an exclusive lock on the file ``path`` (created if missing) for the ``with`` block; yields whether it
+    was acquired: after ``timeout_s``, or when the file cannot be opened, the caller goes on without it. The
+    kernel releases the lock of a process that dies."""
+    try:
+        handle = open(path, "a")
+    except OSError:
+        yield False
+        return
+    with handle:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    yield False
+                    return
+                time.sleep(0.01)
+        try:
+            yield True
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
 
 
 def find_executable(package: str, executable: str) -> str:

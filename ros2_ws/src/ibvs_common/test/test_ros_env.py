@@ -46,3 +46,16 @@ def test_a_domain_with_a_participant_is_in_use_and_a_fresh_pick_avoids_it(probe)
     free = [d for d in range(1, MAX_DOMAIN_ID + 1) if not domain_in_use(d)]
     assert free, "some domain is free"
     assert all(pick_domain_id() != taken for _ in range(20))
+
+
+def test_each_test_worker_gets_its_own_domain_next_to_the_runs(monkeypatch):
+    import ibvs_testing
+
+    monkeypatch.setattr(ibvs_testing, "domain_in_use", lambda domain: domain == 42)
+    run = {"ROS_DOMAIN_ID": "40", "PYTEST_XDIST_WORKER_COUNT": "2"}
+    assert ibvs_testing.worker_domain_id(run) is None, "without xdist: the run's domain"
+    assert ibvs_testing.worker_domain_id({**run, "PYTEST_XDIST_WORKER": "gw0"}) == 41
+    assert ibvs_testing.worker_domain_id({**run, "PYTEST_XDIST_WORKER": "gw1"}) == 44, "42 is in use"
+    wrapped = {"ROS_DOMAIN_ID": "101", "PYTEST_XDIST_WORKER_COUNT": "2"}
+    assert [ibvs_testing.worker_domain_id({**wrapped, "PYTEST_XDIST_WORKER": w}) for w in ("gw0", "gw1")] == [1, 2]
+    assert ibvs_testing.worker_domain_id({**run, "PYTEST_XDIST_WORKER": "gw1", "IBVS_TEST_DOMAIN_ID": "7"}) == 7

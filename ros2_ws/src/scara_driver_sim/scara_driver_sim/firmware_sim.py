@@ -13,11 +13,16 @@ import argparse
 import os
 import subprocess
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+from ibvs_common.processes import machine_lock
 from ibvs_core.errors import IbvsInputError
 from scara_driver_sim.firmware_emulator import add_firmware_options
+
+BUILD_LOCK_PATH = Path(tempfile.gettempdir()) / f"ibvs_firmware_build.{os.getuid()}.lock"
+BUILD_LOCK_TIMEOUT_S = 300.0
 
 
 class FirmwareBuildError(IbvsInputError):
@@ -34,9 +39,16 @@ def firmware_dir() -> Path:
     raise FirmwareBuildError("firmware/ not found: set IBVS_FIRMWARE_DIR to the repository's firmware folder")
 
 
+def make(folder: Path, *arguments: str) -> subprocess.CompletedProcess:
+    """``make`` in ``folder`` under the machine-wide build lock: two processes (a test run's workers, two
+    simulated controllers) building the same objects at once would corrupt them."""
+    with machine_lock(BUILD_LOCK_PATH, BUILD_LOCK_TIMEOUT_S):
+        return subprocess.run(["make", "-C", str(folder), *arguments], capture_output=True, text=True)
+
+
 def build(folder: Path) -> tuple[Path, Path]:
     """``make sim`` in ``folder``; returns the ELF and the harness."""
-    result = subprocess.run(["make", "-s", "-C", str(folder), "sim"], capture_output=True, text=True)
+    result = make(folder, "-s", "sim")
     if result.returncode != 0:
         raise FirmwareBuildError(f"make sim in {folder} failed (apt-get install gcc-avr avr-libc simavr "
                                  f"libsimavr-dev libelf-dev):\n{result.stdout}{result.stderr}")

@@ -1,12 +1,12 @@
 """The reference firmware (firmware/): the ATmega2560 build fits the chip, and the portable core's C tests pass."""
 import re
-import subprocess
 
 from scara_driver_sim.firmware_sim import firmware_dir
+from scara_driver_sim.firmware_sim import make as make_in
 
 
 def make(*targets):
-    return subprocess.run(["make", "-C", str(firmware_dir()), *targets], capture_output=True, text=True, timeout=300)
+    return make_in(firmware_dir(), *targets)
 
 
 def test_the_avr_build_reports_its_flash_and_ram_use_within_the_atmega2560():

@@ -108,7 +108,9 @@ def test_commands_move_joints_watchdog_stops_and_shutdown_rests(ros_env, probe, 
         np.testing.assert_allclose((q1 - q0) / (t1 - t0), velocity, rtol=0.02)
         driver.spin(0.5)
         stopped = [t for t, m in driver.states if t > last_command and np.abs(m.velocity).max() < 1e-3]
-        assert stopped and stopped[0] - last_command < 0.1 + 0.05, "watchdog did not stop the robot in time"
+        # the 0.1 s watchdog (wall time), the braking, the next world step and the state's delivery to this probe:
+        # 0.21-0.22 s with two busy processes on the two cores, whose frames lag (lockstep braking: test_safety_trials)
+        assert stopped and stopped[0] - last_command < 0.1 + 0.2, "watchdog did not stop the robot in time"
         driver.drive(velocity, 0.5)
         count = len(driver.states)
     assert process.poll() == 0

@@ -58,6 +58,20 @@ class Observer:
     def position(self):
         return np.array(self.joints[-1].position)
 
+    def drive_and_check(self, velocity, seconds):
+        """Stream ``velocity``; the firmware must report it as its joints' speed, and the joints must move along
+        it. The AVR build runs in simavr paced to the wall clock, and on a loaded machine it slips behind (its
+        real-time factor, printed at exit, was 0.5 with four busy processes on the two cores): the distance in
+        wall time is checked for its direction and proportion, and for at least 30 % of its length."""
+        velocity = np.asarray(velocity, dtype=float)
+        start, first = self.position(), len(self.joints)
+        self.command(velocity, seconds)
+        moving = velocity != 0.0
+        fastest = np.max([np.abs(np.array(m.velocity)) for m in self.joints[first:]], axis=0)
+        np.testing.assert_allclose(fastest[moving], np.abs(velocity[moving]), rtol=0.05)
+        scale = (self.position() - start)[moving] / (velocity[moving] * seconds)
+        assert np.all((0.3 < scale) & (scale < 1.3)) and np.ptp(scale) < 0.15, scale
+
     def saw(self, predicate):
         return any(predicate(level, message, values) for level, message, values in self.diagnostics)
 
@@ -71,10 +85,7 @@ def test_serial_driver_moves_the_emulated_robot_and_stops_on_watchdog_and_estop(
                           ["-p", "backend:=serial", "-p", f"port:={link}"]) as driver:
             assert wait_until(probe, lambda: len(observer.joints) > 10, 30.0), driver.lines + firmware.lines
             assert wait_until(probe, lambda: observer.commands.get_subscription_count() > 0, 10.0)
-            start = observer.position()
-            observer.command([0.2, -0.1, 0.0, 0.3], 1.0)
-            moved = observer.position() - start
-            assert 0.12 < moved[0] < 0.26 and -0.13 < moved[1] < -0.06 and 0.2 < moved[3] < 0.39, moved
+            observer.drive_and_check([0.2, -0.1, 0.0, 0.3], 1.0)
             wait_until(probe, lambda: False, 0.5)
             held = observer.position()
             wait_until(probe, lambda: False, 0.5)
@@ -100,9 +111,7 @@ def test_corrupted_and_lost_bytes_are_counted_and_motion_goes_on(ros_env, probe,
         with node_process("scara_driver_sim", "scara_driver_node", ros_env,
                           ["-p", "backend:=serial", "-p", f"port:={link}"]) as driver:
             assert wait_until(probe, lambda: len(observer.joints) > 10, 30.0), driver.lines + firmware.lines
-            start = observer.position()
-            observer.command([0.2, 0.0, 0.0, 0.0], 1.0)
-            assert observer.position()[0] - start[0] > 0.1
+            observer.drive_and_check([0.2, 0.0, 0.0, 0.0], 1.0)
             assert wait_until(probe, lambda: observer.saw(lambda level, m, v: int(v.get("crc_errors", 0)) > 3
                                                           and int(v.get("dropped_bytes", 0)) > 0), 5.0)
     finally:
