@@ -252,8 +252,9 @@ def plot_scenario(scenario: str, runs: list[dict], path: Path) -> None:
     from scara_description.urdf import TOOL_LENGTH
 
     kinematics = ScaraKinematics()
+    first_seed = min(r["seed"] for r in runs if r["scenario"] == scenario)
     reports = {r["case"]: json.loads(Path(r["report"]).read_text()) for r in runs
-               if r["scenario"] == scenario and r["seed"] == min(x["seed"] for x in runs) and r["report"]}
+               if r["scenario"] == scenario and r["seed"] == first_seed and r["report"]}
     figure = plt.figure(figsize=(16, 10))
     axes = [figure.add_subplot(2, 3, i + 1) for i in range(5)] + [figure.add_subplot(2, 3, 6, projection="3d")]
     focus = "stereo_ekf" if "stereo_ekf" in reports else next(iter(reports))
@@ -324,7 +325,8 @@ def table_parser() -> argparse.ArgumentParser:
                         help=f"scenario of the verged table (repeatable; default {' '.join(DEFAULT_VERGED_SCENARIOS)})")
     parser.add_argument("--resume", action="store_true", help="keep the trials already in OUT/runs, run the rest")
     parser.add_argument("--report-only", action="store_true",
-                        help="rebuild the report from the trials already in OUT/runs (current metrics)")
+                        help="rebuild the report from the trials already in OUT/runs (current metrics); "
+                             "one not there is left out (exit code 1), never run")
     parser.add_argument("--out", type=Path, default=Path("results/table1"))
     parser.add_argument("--json", type=Path, default=None, help="machine-readable results (default OUT/table1.json)")
     return parser
@@ -347,7 +349,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         verged_scenarios = [scenario_path(n) for n in (args.verged_scenario or DEFAULT_VERGED_SCENARIOS)]
         trials += [(c, s, seed, args.verge_angle) for s in verged_scenarios for c in cases if c.startswith("stereo")
                    for seed in seeds]
-    runs, started = [], time.monotonic()
+    runs, missing, started = [], [], time.monotonic()
     for index, (case, scenario, seed, verge) in enumerate(trials, 1):
         elapsed = time.monotonic() - started
         eta = "" if index == 1 else f", about {elapsed / (index - 1) * (len(trials) - index + 1) / 60:.0f} min left"
@@ -356,6 +358,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"[{bar:<20}] {index}/{len(trials)} {case} on {scenario.stem}, seed {seed}{rig}{eta}", flush=True)
         folder = args.out / "runs" / (f"{scenario.stem}_{case}_s{seed}" + ("" if verge is None else f"_verged{verge:g}"))
         done = (folder / "report.json").is_file() and (args.report_only or args.resume)
+        if args.report_only and not done:
+            missing.append(folder.name)
+            print(f"    not in {folder.parent}: left out of the report", flush=True)
+            continue
         try:
             run = run_summary(case, scenario.stem, seed, folder, args.converge_px, args.tracking_bound_px) if done else \
                 run_one(case, scenario, seed, verge, args, folder)
@@ -378,11 +384,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     report = markdown_report(runs, args, wall)
     for scenario in scenarios:
         figure = args.out / f"table1_{scenario.stem}.png"
-        plot_scenario(scenario.stem, [r for r in runs if not r["verged"]], figure)
+        measured = [r for r in runs if not r["verged"] and r["report"]]
+        if not any(r["scenario"] == scenario.stem for r in measured):
+            continue
+        plot_scenario(scenario.stem, measured, figure)
         report += f"\n![{scenario.stem}]({figure.name})\n"
     write_atomically(args.out / "table1.md", report)
     print(report)
-    return 0 if all(r["success"] for r in runs) else 1
+    if missing:
+        print(f"ibvs_table1: {len(missing)} of {len(trials)} trials are not in {args.out / 'runs'} (run them without "
+              "--report-only, or with --resume)", file=sys.stderr)
+    return 0 if all(r["success"] for r in runs) and not missing else 1
 
 
 if __name__ == "__main__":

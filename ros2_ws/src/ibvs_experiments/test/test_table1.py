@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 JSON_FIELDS = {"case", "scenario", "seed", "success", "convergence_time_s", "band_px", "tracking_rms_px",
                "tracking_max_px", "initial_camera_linear_speed_m_s", "initial_camera_angular_speed_rad_s",
                "joint_limit_violations", "proportional_lag_px", "time_optimal_bound_s", "wall_time_s", "verge_angle"}
@@ -71,3 +73,13 @@ def test_the_table_counts_a_poor_tracker_as_a_failure_and_reports_grasp_times(tm
     report = markdown_report([summary | {"duration_s": 10.0}], args, 60.0)
     row = next(line for line in report.splitlines() if line.startswith("| stereo IBVS + EKF |"))
     assert "| 2.40 | 1/1 |" in row and "| 0/1 |" in row
+
+
+def test_report_only_leaves_out_the_trials_it_does_not_find_and_never_runs_one(tmp_path, monkeypatch, capsys):
+    from ibvs_experiments import table1
+
+    monkeypatch.setattr(table1, "run_one", lambda *args: pytest.fail("--report-only ran a trial"))
+    code = table1.main(["--report-only", "--case", "stereo", "--scenario", "circular", "--seed", "0", "--seed", "1",
+                        "--verge-angle", "0", "--out", str(tmp_path)])
+    assert code == 1 and "2 of 2 trials are not in" in capsys.readouterr().err
+    assert json.loads((tmp_path / "table1.json").read_text())["runs"] == []
