@@ -154,13 +154,15 @@ def run_summary(case: str, scenario: str, seed: int, out: Path, converge_px: flo
 
 
 def _stat(values: list) -> str:
-    """Median and min-max of the finite values (n/a when none)."""
-    values = [v for v in values if v is not None and np.isfinite(v)]
-    if not values:
+    """Median and min-max of the finite values (n/a when none), and ``k of n`` when only k of the n trials
+    have one (e.g. the seeds that converged): a median over the successes alone must not read as all."""
+    finite = [v for v in values if v is not None and np.isfinite(v)]
+    if not finite:
         return "n/a"
-    if len(values) == 1:
-        return f"{values[0]:.2f}"
-    return f"{np.median(values):.2f} ({np.min(values):.2f}-{np.max(values):.2f})"
+    share = "" if len(finite) == len(values) else f", {len(finite)} of {len(values)}"
+    if len(finite) == 1:
+        return f"{finite[0]:.2f}{share}"
+    return f"{np.median(finite):.2f} ({np.min(finite):.2f}-{np.max(finite):.2f}){share}"
 
 
 def _grasps(runs: list[dict], case: str) -> str:

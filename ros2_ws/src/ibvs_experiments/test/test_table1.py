@@ -51,7 +51,9 @@ def test_a_scenario_file_keeps_its_camera_and_shipped_scenarios_get_the_table_no
     assert trial_scenario(own, 7, 0.1, 2.0)["camera"] == {"noise_std": 2.0, "verge_angle": 0.1}
     shipped = trial_scenario(scenario_path("circular"), 3, None, None)
     assert shipped["seed"] == 3 and shipped["camera"]["noise_std"] == SHIPPED_NOISE_STD
-    assert _stat([3.0, 1.0, 2.0, None, float("nan")]) == "2.00 (1.00-3.00)" and _stat([]) == "n/a"
+    assert _stat([3.0, 1.0, 2.0]) == "2.00 (1.00-3.00)" and _stat([]) == "n/a" and _stat([None]) == "n/a"
+    assert _stat([3.0, 1.0, 2.0, None, float("nan")]) == "2.00 (1.00-3.00), 3 of 5", "the seeds without a value"
+    assert _stat([1.5, None]) == "1.50, 1 of 2"
 
 
 def test_the_table_counts_a_poor_tracker_as_a_failure_and_reports_grasp_times(tmp_path):
