@@ -454,7 +454,7 @@ def run_trial(args: argparse.Namespace) -> dict:
                     "latency_compensation": args.latency_compensation,
                     "time_mode": args.time_mode, "composed": args.composed, "tracker_input": args.tracker_input,
                     "realtime_priority": args.realtime_priority, "cpus": args.cpus,
-                    "cpu_latency_us": args.cpu_latency_us, "success": False}
+                    "cpu_latency_us": args.cpu_latency_us, "ros_domain_id": int(env["ROS_DOMAIN_ID"]), "success": False}
     started = time.monotonic()
     firmware = None
     if args.backend == "serial":

@@ -25,6 +25,7 @@ def test_stereo_pick_and_place_succeeds_in_lockstep_and_converges_fast(ros_env, 
     bound loose enough for a loaded machine (lockstep: the figure does not depend on the load)."""
     report = run_runner(ros_env, tmp_path, "--small", "--renderer", "tiny", "--timeout", "40", "--wall-timeout", "400")
     assert report["success"] and report["final_state"] == "IDLE:done"
+    assert report["ros_domain_id"] == int(ros_env["ROS_DOMAIN_ID"]), "the trial records the domain it ran in"
     assert report["joint_limit_violations"] == 0 and not report["unclean_stops"] and not report["dead_nodes"]
     assert report["convergence_time_s"] is not None and report["final_error_px"] < 1.5
     assert report["convergence_time_s"] < 3.0 and report["grasp_misalignment_mm"] < 1.5
