@@ -18,7 +18,7 @@ from rclpy.node import Node
 
 from ibvs_common.graph import wait_for_nodes, wait_until
 from ibvs_common.processes import ManagedProcess, find_executable
-from ibvs_common.ros_env import DOMAIN_DRAWS, MAX_DOMAIN_ID, domain_in_use, ros_environment
+from ibvs_common.ros_env import DOMAIN_DRAWS, MAX_DOMAIN_ID, domain_held, domain_in_use, ros_environment
 
 ORPHAN_MIN_AGE_S = 10.0
 """A Fast DDS file younger than this is never taken for an orphan (a participant of another test process
@@ -27,7 +27,7 @@ may not have mapped it yet)."""
 
 def worker_domain_id(environ: Mapping[str, str] = os.environ) -> int | None:
     """The domain id of this test process: ``IBVS_TEST_DOMAIN_ID`` when set; under pytest-xdist, worker
-    ``gwN`` of ``C`` takes the run's domain + 1 + N (+ C, + 2C, ... past a domain in use; wrapped in
+    ``gwN`` of ``C`` takes the run's domain + 1 + N (+ C, + 2C, ... past a domain in use or held; wrapped in
     1..101), so the workers' graphs never meet; else None (the run's ``ROS_DOMAIN_ID``, or a fresh one)."""
     if "IBVS_TEST_DOMAIN_ID" in environ:
         return int(environ["IBVS_TEST_DOMAIN_ID"])
@@ -37,7 +37,8 @@ def worker_domain_id(environ: Mapping[str, str] = os.environ) -> int | None:
     index, count = int(worker[2:]), int(environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     run = int(environ.get("ROS_DOMAIN_ID", "0") or 0)
     candidates = [1 + (run + index + count * draw) % MAX_DOMAIN_ID for draw in range(DOMAIN_DRAWS)]
-    return next((domain for domain in candidates if not domain_in_use(domain)), candidates[0])
+    return next((domain for domain in candidates if not domain_held(domain) and not domain_in_use(domain)),
+                candidates[0])
 
 
 def configure_test_environment(log_dir: Path) -> dict[str, str]:

@@ -2,7 +2,9 @@
 
 - ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: DDS discovery stays on this machine;
 - ``ROS_DOMAIN_ID``: given per run (tests and the launcher pick a fresh one, not in use on this machine, so
-  parallel runs don't mix);
+  parallel runs don't mix); a process that sets up a run's environment holds its domain for its lifetime (a
+  shared lock on ``$TMPDIR/ibvs_domain.<uid>.<id>.lock``), so a runner between two trials, with no DDS
+  participant, still keeps other runs' picks off its domain;
 - ``ROS_LOG_DIR``: inside the work tree or a temporary directory, never ``~/.ros``;
 - ``FASTRTPS_DEFAULT_PROFILES_FILE``: the shipped Fast DDS profile (large SHM segment, UDP on 127.0.0.1);
 - ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp``.
@@ -12,6 +14,7 @@ Run ``python -m ibvs_common.ros_env [--domain-id N] [--log-dir DIR]`` to print `
 from __future__ import annotations
 
 import argparse
+import fcntl
 import os
 import random
 import socket
@@ -19,6 +22,7 @@ import tempfile
 from collections.abc import Mapping, MutableMapping
 from importlib import resources
 from pathlib import Path
+from typing import TextIO
 
 from ibvs_core.errors import IbvsInputError
 
@@ -51,12 +55,51 @@ def domain_in_use(domain_id: int, participants: int = PROBED_PARTICIPANTS) -> bo
     return False
 
 
+_held_domains: dict[int, TextIO] = {}
+
+
+def domain_lock_path(domain_id: int) -> Path:
+    """The file whose lock marks ``domain_id`` as taken by a run of this user on this machine."""
+    return Path(tempfile.gettempdir()) / f"ibvs_domain.{os.getuid()}.{domain_id}.lock"
+
+
+def hold_domain(domain_id: int) -> None:
+    """Mark ``domain_id`` as this process's run's until the process ends (a shared lock, which the kernel
+    drops at exit; several processes of one run may hold it). Best effort: a file that cannot be opened or
+    locked leaves the domain unmarked."""
+    if domain_id in _held_domains:
+        return
+    try:
+        handle = open(domain_lock_path(domain_id), "a")
+        fcntl.flock(handle, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except OSError:
+        return
+    _held_domains[domain_id] = handle
+
+
+def domain_held(domain_id: int) -> bool:
+    """Whether a process (this one included) holds ``domain_id`` (:func:`hold_domain`)."""
+    try:
+        handle = open(domain_lock_path(domain_id), "a")
+    except OSError:
+        return False
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(handle, fcntl.LOCK_UN)
+        return False
+
+
 def pick_domain_id() -> int:
     """A domain id in 1..101 for a new run: random (seeded by the process id and the OS), and not one that
-    another run on this machine uses, when a free one is found within a few draws."""
+    another run on this machine uses (a participant's ports bound, or held by a run), when a free one is found
+    within a few draws."""
     rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
     candidates = [rng.randint(1, MAX_DOMAIN_ID) for _ in range(DOMAIN_DRAWS)]
-    return next((domain for domain in candidates if not domain_in_use(domain)), candidates[0])
+    return next((domain for domain in candidates if not domain_held(domain) and not domain_in_use(domain)),
+                candidates[0])
 
 
 def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None = None,
@@ -64,14 +107,16 @@ def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None
     """A copy of ``base`` (default ``os.environ``) with the product's ROS settings forced.
 
     Used by the launcher and the tests for the processes they start: discovery is forced to LOCALHOST,
-    the domain id is ``domain_id`` (or the one in ``base``, or a fresh one), the log directory is
-    ``log_dir`` (or the one in ``base``, or a temporary directory).
+    the domain id is ``domain_id`` (or the one in ``base``, or a fresh one; this process holds it from now
+    on, :func:`hold_domain`), the log directory is ``log_dir`` (or the one in ``base``, or a temporary
+    directory).
     """
     env = dict(os.environ if base is None else base)
     if domain_id is None:
         domain_id = int(env["ROS_DOMAIN_ID"]) if env.get("ROS_DOMAIN_ID", "").isdigit() else pick_domain_id()
     if not 0 <= domain_id <= LARGEST_DOMAIN_ID:
         raise IbvsInputError(f"ROS_DOMAIN_ID must be in 0..{LARGEST_DOMAIN_ID}, got {domain_id}")
+    hold_domain(domain_id)
     profile = str(fastdds_profile_path())
     env.update({
         "ROS_AUTOMATIC_DISCOVERY_RANGE": DISCOVERY_RANGE,
