@@ -78,9 +78,10 @@ def hold_domain(domain_id: int) -> None:
 
 
 def domain_held(domain_id: int) -> bool:
-    """Whether a process (this one included) holds ``domain_id`` (:func:`hold_domain`)."""
+    """Whether a process (this one included) holds ``domain_id`` (:func:`hold_domain`); only holders create
+    the lock file, a probe does not."""
     try:
-        handle = open(domain_lock_path(domain_id), "a")
+        handle = open(domain_lock_path(domain_id))
     except OSError:
         return False
     with handle:

@@ -68,6 +68,8 @@ def test_each_test_worker_gets_its_own_domain_next_to_the_runs(monkeypatch):
 
 def test_a_domain_held_by_a_live_run_is_skipped_by_a_fresh_pick_and_freed_when_it_ends(monkeypatch):
     free = next(d for d in range(200, 232) if not ros_env.domain_held(d))
+    probed = next(d for d in range(free + 1, 233) if not ros_env.domain_lock_path(d).exists())
+    assert not ros_env.domain_held(probed) and not ros_env.domain_lock_path(probed).exists(), "a probe makes no file"
     holder = subprocess.Popen([sys.executable, "-c", f"from ibvs_common.ros_env import hold_domain\nimport sys, time\n"
                                f"hold_domain({free}); print('held', flush=True); time.sleep(60)"],
                               stdout=subprocess.PIPE, text=True)
