@@ -18,7 +18,7 @@ from rclpy.node import Node
 
 from ibvs_common.graph import wait_for_nodes, wait_until
 from ibvs_common.processes import ManagedProcess, find_executable
-from ibvs_common.ros_env import DOMAIN_DRAWS, MAX_DOMAIN_ID, domain_held, domain_in_use, ros_environment
+from ibvs_common.ros_env import DOMAIN_DRAWS, MAX_DOMAIN_ID, domain_free, ros_environment
 
 ORPHAN_MIN_AGE_S = 10.0
 """A Fast DDS file younger than this is never taken for an orphan (a participant of another test process
@@ -37,8 +37,7 @@ def worker_domain_id(environ: Mapping[str, str] = os.environ) -> int | None:
     index, count = int(worker[2:]), int(environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     run = int(environ.get("ROS_DOMAIN_ID", "0") or 0)
     candidates = [1 + (run + index + count * draw) % MAX_DOMAIN_ID for draw in range(DOMAIN_DRAWS)]
-    return next((domain for domain in candidates if not domain_held(domain) and not domain_in_use(domain)),
-                candidates[0])
+    return next((domain for domain in candidates if domain_free(domain)), candidates[0])
 
 
 def configure_test_environment(log_dir: Path) -> dict[str, str]:

@@ -93,14 +93,18 @@ def domain_held(domain_id: int) -> bool:
         return False
 
 
+def domain_free(domain_id: int) -> bool:
+    """Whether no run on this machine uses ``domain_id``: none holds it and no participant's ports are bound."""
+    return not domain_held(domain_id) and not domain_in_use(domain_id)
+
+
 def pick_domain_id() -> int:
     """A domain id in 1..101 for a new run: random (seeded by the process id and the OS), and not one that
     another run on this machine uses (a participant's ports bound, or held by a run), when a free one is found
     within a few draws."""
     rng = random.Random(os.getpid() ^ int.from_bytes(os.urandom(4), "little"))
     candidates = [rng.randint(1, MAX_DOMAIN_ID) for _ in range(DOMAIN_DRAWS)]
-    return next((domain for domain in candidates if not domain_held(domain) and not domain_in_use(domain)),
-                candidates[0])
+    return next((domain for domain in candidates if domain_free(domain)), candidates[0])
 
 
 def ros_environment(base: Mapping[str, str] | None = None, domain_id: int | None = None,

@@ -55,8 +55,7 @@ def test_a_domain_with_a_participant_is_in_use_and_a_fresh_pick_avoids_it(probe)
 def test_each_test_worker_gets_its_own_domain_next_to_the_runs(monkeypatch):
     import ibvs_testing
 
-    monkeypatch.setattr(ibvs_testing, "domain_in_use", lambda domain: domain == 42)
-    monkeypatch.setattr(ibvs_testing, "domain_held", lambda domain: False)
+    monkeypatch.setattr(ibvs_testing, "domain_free", lambda domain: domain != 42)
     run = {"ROS_DOMAIN_ID": "40", "PYTEST_XDIST_WORKER_COUNT": "2"}
     assert ibvs_testing.worker_domain_id(run) is None, "without xdist: the run's domain"
     assert ibvs_testing.worker_domain_id({**run, "PYTEST_XDIST_WORKER": "gw0"}) == 41
